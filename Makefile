@@ -1,0 +1,45 @@
+# hwbc — see README.md. `make help` lists the targets.
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+export OPENBLAS_NUM_THREADS := 1
+export OMP_NUM_THREADS := 1
+export MPLBACKEND := Agg
+
+.PHONY: help install test test-fast check lint reproduce-figures bench clean
+
+help:  ## list the targets
+	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  %-20s %s\n", $$1, $$2}'
+
+$(STAMP): pyproject.toml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[dev]'
+	touch $(STAMP)
+
+install: $(STAMP)  ## create .venv (if missing) and install hwbc with its dev tools
+
+test: $(STAMP)  ## run the whole test suite (what CI runs)
+	$(PY) -m pytest -n 2 --dist loadfile
+
+test-fast: $(STAMP)  ## the test suite without the long closed-loop simulations
+	$(PY) -m pytest -n 2 --dist loadfile -m "not slow"
+
+lint: $(STAMP)  ## ruff lint + format check, mypy
+	$(VENV)/bin/ruff check hwbc_cli tests robots
+	$(VENV)/bin/ruff format --check hwbc_cli tests robots
+	$(VENV)/bin/mypy hwbc_cli
+
+check: lint test  ## lint + types + tests
+
+reproduce-figures: $(STAMP)  ## run every paper scenario with all variants; write results/ and the figures
+	$(VENV)/bin/hwbc run scenarios/ --out results --jobs 2
+	$(VENV)/bin/hwbc compare results --format md > results/comparison.md
+	@cat results/comparison.md
+
+bench: $(STAMP)  ## controller tick and closed-loop benchmarks
+	$(VENV)/bin/hwbc bench
+
+clean:  ## remove the virtual environment and caches
+	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache

@@ -1,0 +1,67 @@
+"""Controller parameters. Defaults are the paper's Table II; this is the one place they live.
+
+Stiffness/damping matrices are diagonal and given by their diagonals. Frames:
+K_c, D_c act on the CoM position/velocity in the world frame W; L_c, B_c on the
+base (hip) orientation and act in the base frame; K_i, D_i, L_i, B_i of the hands
+are isotropic in Table II, so their frame does not matter.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+VARIANTS = ("int_over_com", "com_over_int", "hro")
+QP_BACKENDS = ("qpoases", "clarabel")
+FRICTION_MODELS = ("pyramid", "cone")
+COM_DAMPING_Z = ("paper", "damped")
+SOFT_TASKS = ("pose", "int", "com")
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Table II. Units: N/m, Ns/m, Nm/rad, Nms/rad."""
+
+    K_c: tuple[float, float, float] = (1500.0, 1500.0, 3000.0)
+    D_c: tuple[float, float, float] = (171.0, 102.0, 0.0)
+    L_c: tuple[float, float, float] = (200.0, 100.0, 100.0)
+    B_c: tuple[float, float, float] = (15.0, 17.0, 10.0)
+    K_hand: tuple[float, float, float] = (600.0, 600.0, 600.0)
+    D_hand: tuple[float, float, float] = (10.0, 10.0, 10.0)
+    L_hand: tuple[float, float, float] = (10.0, 10.0, 10.0)
+    B_hand: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    K_pose: float = 10.0
+    D_pose: float = 1.0
+
+
+@dataclass(frozen=True)
+class ContactParams:
+    """Table II, per foot: minimum normal force, friction coefficient, Q_i."""
+
+    f_min: float = 50.0
+    mu: float = 0.4
+    Q_diag: tuple[float, float, float, float, float, float] = (1e-3, 1e-3, 1e-3, 1.0, 1.0, 1.0)
+
+
+@dataclass(frozen=True)
+class ControllerParams:
+    gains: Gains = field(default_factory=Gains)
+    contact: ContactParams = field(default_factory=ContactParams)
+    # 'paper': D_c,z = 0 as in Table II. 'damped': D_c,z from the damping ratio of the x axis
+    # (DESIGN.md §6), D = 2 zeta sqrt(K m) with zeta = D_c,x / (2 sqrt(K_c,x m)).
+    com_damping_z: str = "damped"
+    qp_backend: str = "qpoases"
+    friction: str = "pyramid"
+    # Order in which the soft constraints give up their task wrench when the QP is infeasible
+    # (Sec. II-E): first entry is relaxed first (lowest weight).
+    soft_order: tuple[str, ...] = ("pose", "int", "com")
+    soft_weight_base: float = 1e4  # weights are base, base*100, base*1e4 in soft_order
+
+
+def com_damping(params: ControllerParams, mass: float) -> tuple[float, float, float]:
+    """D_c with the z entry resolved according to params.com_damping_z."""
+    g = params.gains
+    if params.com_damping_z == "paper":
+        return g.D_c
+    zeta = g.D_c[0] / (2.0 * math.sqrt(g.K_c[0] * mass))
+    return (g.D_c[0], g.D_c[1], 2.0 * zeta * math.sqrt(g.K_c[2] * mass))

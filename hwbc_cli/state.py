@@ -1,0 +1,108 @@
+"""MuJoCo qpos/qvel ↔ pinocchio q/v (DESIGN.md §4).
+
+MuJoCo's free joint: qpos = (p, quat_wxyz), qvel = (ṗ in W, ω in the body frame).
+Pinocchio's free flyer: q = (p, quat_xyzw), v = (Rᵀṗ, ω) — both in the body frame.
+So v = S(q) qvel with S = blkdiag(Rᵀ, I₃, I_n); joint entries are matched by name,
+and joints locked on the controller side (the neck) are simply left out.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+
+from .errors import ModelError
+
+
+def quat_wxyz_to_xyzw(quat_wxyz: np.ndarray) -> np.ndarray:
+    """The one place the quaternion order is converted: MuJoCo (w,x,y,z) → pinocchio (x,y,z,w)."""
+    return np.asarray(quat_wxyz)[..., [1, 2, 3, 0]]
+
+
+def quat_xyzw_to_wxyz(quat_xyzw: np.ndarray) -> np.ndarray:
+    """Inverse of quat_wxyz_to_xyzw."""
+    return np.asarray(quat_xyzw)[..., [3, 0, 1, 2]]
+
+
+@dataclass(frozen=True)
+class StateMap:
+    """Index maps between a MuJoCo model with a free joint and a pinocchio free-flyer model.
+
+    qpos_idx[k] / dof_idx[k]: MuJoCo qpos / qvel address of pinocchio's k-th actuated joint
+    (pinocchio order, hinges only). act_idx[k]: MuJoCo actuator driving that joint.
+    """
+
+    free_qpos: int
+    free_dof: int
+    qpos_idx: np.ndarray
+    dof_idx: np.ndarray
+    act_idx: np.ndarray
+    joint_names: tuple[str, ...]
+
+    @classmethod
+    def build(cls, pin_model: pin.Model, mj_model: mujoco.MjModel) -> StateMap:
+        free = [j for j in range(mj_model.njnt) if mj_model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE]
+        if len(free) != 1:
+            raise ModelError(f"the MuJoCo model needs exactly one free joint, found {len(free)}")
+        names = tuple(pin_model.names[j] for j in range(2, pin_model.njoints))
+        qpos_idx, dof_idx, act_idx = [], [], []
+        for name in names:
+            jid = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_JOINT, name)
+            if jid < 0:
+                raise ModelError(f"joint '{name}' of the pinocchio model is missing in the MuJoCo model")
+            if pin_model.joints[pin_model.getJointId(name)].nq != 1:
+                raise ModelError(f"joint '{name}': only 1-dof joints are supported besides the base")
+            qpos_idx.append(mj_model.jnt_qposadr[jid])
+            dof_idx.append(mj_model.jnt_dofadr[jid])
+            acts = [a for a in range(mj_model.nu) if mj_model.actuator_trnid[a, 0] == jid]
+            if len(acts) != 1:
+                raise ModelError(f"joint '{name}' needs exactly one actuator in the scene, found {len(acts)}")
+            act_idx.append(acts[0])
+        return cls(
+            free_qpos=int(mj_model.jnt_qposadr[free[0]]),
+            free_dof=int(mj_model.jnt_dofadr[free[0]]),
+            qpos_idx=np.array(qpos_idx, dtype=int),
+            dof_idx=np.array(dof_idx, dtype=int),
+            act_idx=np.array(act_idx, dtype=int),
+            joint_names=names,
+        )
+
+    @property
+    def mj_dofs(self) -> np.ndarray:
+        """MuJoCo qvel addresses of pinocchio's v, in pinocchio's order (base first)."""
+        return np.concatenate([np.arange(self.free_dof, self.free_dof + 6), self.dof_idx])
+
+    def base_rotation(self, qpos: np.ndarray) -> np.ndarray:
+        R = np.empty(9)
+        mujoco.mju_quat2Mat(R, qpos[self.free_qpos + 3 : self.free_qpos + 7])
+        return R.reshape(3, 3)
+
+    def velocity_map(self, qpos: np.ndarray) -> np.ndarray:
+        """S with v = S qvel[mj_dofs]: blkdiag(Rᵀ, I₃, I_n)."""
+        n = len(self.dof_idx)
+        S = np.eye(6 + n)
+        S[:3, :3] = self.base_rotation(qpos).T
+        return S
+
+    def to_pin(self, qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """MuJoCo (qpos, qvel) → pinocchio (q, v)."""
+        a, d = self.free_qpos, self.free_dof
+        quat = qpos[a + 3 : a + 7] / np.linalg.norm(qpos[a + 3 : a + 7])
+        q = np.concatenate([qpos[a : a + 3], quat_wxyz_to_xyzw(quat), qpos[self.qpos_idx]])
+        R = self.base_rotation(qpos)
+        v = np.concatenate([R.T @ qvel[d : d + 3], qvel[d + 3 : d + 6], qvel[self.dof_idx]])
+        return q, v
+
+    def to_mj(self, q: np.ndarray, v: np.ndarray, qpos: np.ndarray, qvel: np.ndarray) -> None:
+        """Write pinocchio (q, v) into MuJoCo qpos/qvel in place (locked joints untouched)."""
+        a, d = self.free_qpos, self.free_dof
+        qpos[a : a + 3] = q[:3]
+        qpos[a + 3 : a + 7] = quat_xyzw_to_wxyz(q[3:7])
+        qpos[self.qpos_idx] = q[7:]
+        R = self.base_rotation(qpos)
+        qvel[d : d + 3] = R @ v[:3]
+        qvel[d + 3 : d + 6] = v[3:6]
+        qvel[self.dof_idx] = v[6:]
