@@ -65,3 +65,15 @@ def com_damping(params: ControllerParams, mass: float) -> tuple[float, float, fl
         return g.D_c
     zeta = g.D_c[0] / (2.0 * math.sqrt(g.K_c[0] * mass))
     return (g.D_c[0], g.D_c[1], 2.0 * zeta * math.sqrt(g.K_c[2] * mass))
+
+
+@dataclass(frozen=True)
+class PlantParams:
+    """MuJoCo-only joint friction of the simulated robot; the controller does not know it.
+
+    The paper's Fig. 4, 6, 7 are experiments on the real TORO, whose joints have friction that the
+    paper names as the dominant coupling (Sec. III); Fig. 3 and 5 are simulations without it.
+    """
+
+    joint_damping: float = 0.0  # viscous, N·m·s/rad, every actuated joint
+    joint_friction: float = 0.0  # dry (MuJoCo frictionloss), N·m, every actuated joint

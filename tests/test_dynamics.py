@@ -59,7 +59,11 @@ def test_xi_applied_for_a_tiny_step_moves_frames_by_J_tilde_xi(robot, pin_data, 
         qs = pin.integrate(robot.model, q, sign * h * v)
         pin.framesForwardKinematics(robot.model, data, qs)
         x_c = pin.centerOfMass(robot.model, data, qs)
-        placements[sign] = (x_c, {n: data.oMf[f].copy() for n, f in robot.frame_ids.items()}, data.oMi[1].copy())
+        placements[sign] = (
+            x_c,
+            {n: data.oMf[f].copy() for n, f in robot.frame_ids.items()},
+            data.oMi[1].copy(),
+        )
     (c_p, f_p, b_p), (c_m, f_m, b_m) = placements[1], placements[-1]
     assert rel_err((c_p - c_m) / (2 * h), xi[:3]) < 1e-6
     omega_base = pin.log3(b_p.rotation @ b_m.rotation.T) / (2 * h)

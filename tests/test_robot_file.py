@@ -86,8 +86,11 @@ def test_standing_height_straight_legs(mj):
 def test_joints_and_motors_match_yaml(mj, pinmodel):
     m, _ = mj
     model, _ = pinmodel
-    hinges = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(m.njnt)
-              if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE]
+    hinges = [
+        mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j)
+        for j in range(m.njnt)
+        if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE
+    ]
     assert len(hinges) == 27
     assert m.njnt == 28 and m.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE
     tau = CFG["torque_limits"]
@@ -120,7 +123,8 @@ def test_foot_box_is_contact_rectangle(mj):
         Rs = d.site_xmat[sid].reshape(3, 3)
         np.testing.assert_allclose(Rs[:, 2], [0, 0, 1], atol=1e-12)
         boxes = [
-            g for g in range(m.ngeom)
+            g
+            for g in range(m.ngeom)
             if m.geom_bodyid[g] == body and m.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX
         ]
         assert len(boxes) == 1

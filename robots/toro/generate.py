@@ -184,73 +184,169 @@ def build_tree() -> Body:
     pelvis = Body("pelvis", (0, 0, PELVIS_Z), link="pelvis", size=(0.10, 0.14, 0.07))
     for s, sy in (("r", -1.0), ("l", 1.0)):
         hz = pelvis.add(
-            Body(f"hip_z_link_{s}", (0, sy * HIP_Y_OFFSET, -HIP_Z_DROP), (f"{s}_hip_z", "hip_z", "z"),
-                 "hip_z", size=(0.05, 0.05, 0.03), cpos=(0, 0, -0.01))
+            Body(
+                f"hip_z_link_{s}",
+                (0, sy * HIP_Y_OFFSET, -HIP_Z_DROP),
+                (f"{s}_hip_z", "hip_z", "z"),
+                "hip_z",
+                size=(0.05, 0.05, 0.03),
+                cpos=(0, 0, -0.01),
+            )
         )
         hx = hz.add(
-            Body(f"hip_x_link_{s}", (0, 0, -HIP_X_DROP), (f"{s}_hip_x", "hip_x", "x"),
-                 "hip_x", size=(0.05, 0.04, 0.05))
+            Body(
+                f"hip_x_link_{s}",
+                (0, 0, -HIP_X_DROP),
+                (f"{s}_hip_x", "hip_x", "x"),
+                "hip_x",
+                size=(0.05, 0.04, 0.05),
+            )
         )
         th = hx.add(
-            Body(f"thigh_{s}", (0, 0, 0), (f"{s}_hip_y", "hip_y", "y"),
-                 "thigh", "cylinder", (0.065, 0.18), (0, 0, -0.20))
+            Body(
+                f"thigh_{s}",
+                (0, 0, 0),
+                (f"{s}_hip_y", "hip_y", "y"),
+                "thigh",
+                "cylinder",
+                (0.065, 0.18),
+                (0, 0, -0.20),
+            )
         )
         sh = th.add(
-            Body(f"shank_{s}", (0, 0, -THIGH), (f"{s}_knee_y", "knee_y", "y"),
-                 "shank", "cylinder", (0.05, 0.18), (0, 0, -0.20))
+            Body(
+                f"shank_{s}",
+                (0, 0, -THIGH),
+                (f"{s}_knee_y", "knee_y", "y"),
+                "shank",
+                "cylinder",
+                (0.05, 0.18),
+                (0, 0, -0.20),
+            )
         )
         an = sh.add(
-            Body(f"ankle_link_{s}", (0, 0, -SHANK), (f"{s}_ankle_y", "ankle_y", "y"),
-                 "ankle", size=(0.03, 0.03, 0.03))
+            Body(
+                f"ankle_link_{s}",
+                (0, 0, -SHANK),
+                (f"{s}_ankle_y", "ankle_y", "y"),
+                "ankle",
+                size=(0.03, 0.03, 0.03),
+            )
         )
         hx_ = (FOOT_X[1] - FOOT_X[0]) / 2
         hy_ = (FOOT_Y[1] - FOOT_Y[0]) / 2
         ft = an.add(
-            Body(f"foot_{s}", (0, 0, 0), (f"{s}_ankle_x", "ankle_x", "x"), "foot",
-                 size=(hx_, hy_, FOOT_THICK / 2),
-                 cpos=((FOOT_X[0] + FOOT_X[1]) / 2, (FOOT_Y[0] + FOOT_Y[1]) / 2,
-                       -ANKLE_HEIGHT + FOOT_THICK / 2),
-                 foot=True)
+            Body(
+                f"foot_{s}",
+                (0, 0, 0),
+                (f"{s}_ankle_x", "ankle_x", "x"),
+                "foot",
+                size=(hx_, hy_, FOOT_THICK / 2),
+                cpos=(
+                    (FOOT_X[0] + FOOT_X[1]) / 2,
+                    (FOOT_Y[0] + FOOT_Y[1]) / 2,
+                    -ANKLE_HEIGHT + FOOT_THICK / 2,
+                ),
+                foot=True,
+            )
         )
         ft.sites.append((f"sole_{s}", (0, 0, -ANKLE_HEIGHT)))
 
     torso = pelvis.add(
-        Body("torso", (0, 0, WAIST_UP), ("waist_z", "waist_z", "z"), "torso",
-             size=(0.12, 0.17, 0.21), cpos=(-0.02, 0, 0.22))
+        Body(
+            "torso",
+            (0, 0, WAIST_UP),
+            ("waist_z", "waist_z", "z"),
+            "torso",
+            size=(0.12, 0.17, 0.21),
+            cpos=(-0.02, 0, 0.22),
+        )
     )
     for s, sy in (("r", -1.0), ("l", 1.0)):
         s0 = torso.add(
-            Body(f"shoulder_y_link_{s}", (0, sy * SHOULDER_Y0, SHOULDER_UP),
-                 (f"{s}_shoulder_y", "shoulder_y", "y"), "shoulder_y",
-                 size=(0.04, 0.03, 0.04), cpos=(0, sy * 0.02, 0))
+            Body(
+                f"shoulder_y_link_{s}",
+                (0, sy * SHOULDER_Y0, SHOULDER_UP),
+                (f"{s}_shoulder_y", "shoulder_y", "y"),
+                "shoulder_y",
+                size=(0.04, 0.03, 0.04),
+                cpos=(0, sy * 0.02, 0),
+            )
         )
         s1 = s0.add(
-            Body(f"shoulder_x_link_{s}", (0, sy * SHOULDER_Y1, 0), (f"{s}_shoulder_x", "shoulder_x", "x"),
-                 "shoulder_x", size=(0.04, 0.04, 0.04))
+            Body(
+                f"shoulder_x_link_{s}",
+                (0, sy * SHOULDER_Y1, 0),
+                (f"{s}_shoulder_x", "shoulder_x", "x"),
+                "shoulder_x",
+                size=(0.04, 0.04, 0.04),
+            )
         )
         ua = s1.add(
-            Body(f"upper_arm_{s}", (0, 0, -SHOULDER_Z_DROP), (f"{s}_shoulder_z", "shoulder_z", "z"),
-                 "upper_arm", "cylinder", (0.045, 0.12), (0, 0, -0.12))
+            Body(
+                f"upper_arm_{s}",
+                (0, 0, -SHOULDER_Z_DROP),
+                (f"{s}_shoulder_z", "shoulder_z", "z"),
+                "upper_arm",
+                "cylinder",
+                (0.045, 0.12),
+                (0, 0, -0.12),
+            )
         )
         fa = ua.add(
-            Body(f"forearm_{s}", (0, 0, -(UPPER_ARM - SHOULDER_Z_DROP)), (f"{s}_elbow_y", "elbow_y", "y"),
-                 "forearm", "cylinder", (0.04, 0.11), (0, 0, -0.13))
+            Body(
+                f"forearm_{s}",
+                (0, 0, -(UPPER_ARM - SHOULDER_Z_DROP)),
+                (f"{s}_elbow_y", "elbow_y", "y"),
+                "forearm",
+                "cylinder",
+                (0.04, 0.11),
+                (0, 0, -0.13),
+            )
         )
         wr = fa.add(
-            Body(f"wrist_link_{s}", (0, 0, -FOREARM), (f"{s}_wrist_z", "wrist_z", "z"),
-                 "wrist", size=(0.025, 0.025, 0.015), cpos=(0, 0, -0.01))
+            Body(
+                f"wrist_link_{s}",
+                (0, 0, -FOREARM),
+                (f"{s}_wrist_z", "wrist_z", "z"),
+                "wrist",
+                size=(0.025, 0.025, 0.015),
+                cpos=(0, 0, -0.01),
+            )
         )
         hd = wr.add(
-            Body(f"hand_link_{s}", (0, 0, -WRIST_GAP), (f"{s}_wrist_x", "wrist_x", "x"),
-                 "hand", size=(0.02, 0.04, 0.05), cpos=(0, 0, -0.05))
+            Body(
+                f"hand_link_{s}",
+                (0, 0, -WRIST_GAP),
+                (f"{s}_wrist_x", "wrist_x", "x"),
+                "hand",
+                size=(0.02, 0.04, 0.05),
+                cpos=(0, 0, -0.05),
+            )
         )
         hd.sites.append((f"hand_{s}", (0, 0, -TCP)))
     nk = torso.add(
-        Body("neck_link", (0, 0, NECK_UP), ("neck_z", "neck_z", "z"), "neck", "cylinder", (0.04, 0.03),
-             (0, 0, 0.03))
+        Body(
+            "neck_link",
+            (0, 0, NECK_UP),
+            ("neck_z", "neck_z", "z"),
+            "neck",
+            "cylinder",
+            (0.04, 0.03),
+            (0, 0, 0.03),
+        )
     )
-    nk.add(Body("head", (0, 0, HEAD_UP), ("neck_y", "neck_y", "y"), "head", "sphere", (HEAD_R,),
-                (0, 0, HEAD_CENTRE)))
+    nk.add(
+        Body(
+            "head",
+            (0, 0, HEAD_UP),
+            ("neck_y", "neck_y", "y"),
+            "head",
+            "sphere",
+            (HEAD_R,),
+            (0, 0, HEAD_CENTRE),
+        )
+    )
     return pelvis
 
 
@@ -311,8 +407,21 @@ def main() -> None:
     cfg = yaml.safe_load((HERE / "robot.yaml").read_text())
     tree = build_tree()
     total = sum(MASS[k] for k in ("pelvis", "torso", "neck", "head")) + 2 * sum(
-        MASS[k] for k in ("hip_z", "hip_x", "thigh", "shank", "ankle", "foot",
-                          "shoulder_y", "shoulder_x", "upper_arm", "forearm", "wrist", "hand")
+        MASS[k]
+        for k in (
+            "hip_z",
+            "hip_x",
+            "thigh",
+            "shank",
+            "ankle",
+            "foot",
+            "shoulder_y",
+            "shoulder_x",
+            "upper_arm",
+            "forearm",
+            "wrist",
+            "hand",
+        )
     )
     assert abs(total - 76.4) < 1e-9, total
     assert np.isclose(PELVIS_Z + WAIST_UP + NECK_UP + HEAD_UP + HEAD_CENTRE + HEAD_R, 1.74)

@@ -1,0 +1,130 @@
+"""One controller for the three variants: state in → τ out (eq. 10–17, 21).
+
+The variant is data (hierarchy.REGISTRY); this class only wires dynamics → tasks → hierarchy →
+wrench QP. References are given per tick as a `Reference`.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import dynamics
+from .hierarchy import get_variant, task_columns
+from .params import ControllerParams, com_damping
+from .robot import Robot
+from .tasks import cartesian_wrench, posture_torque
+from .wrench_qp import WrenchProblem, WrenchQP, WrenchQPError
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class Reference:
+    """Desired poses at one instant: CoM frame C, each hand frame, the joint posture."""
+
+    x_c: np.ndarray
+    R_c: np.ndarray
+    hands: dict[str, tuple[np.ndarray, np.ndarray]]  # frame name → (p_d, R_d)
+    theta: np.ndarray
+
+
+@dataclass
+class TickResult:
+    tau: np.ndarray  # (n,) joint torques, pinocchio joint order
+    F_bal: np.ndarray  # (6ψ,) commanded ground wrenches in the sole frames
+    qp_status: str  # optimal | relaxed | failed
+    relaxed: tuple[str, ...]
+    dyn: dynamics.ComDynamics
+    timing: dict[str, float] = field(default_factory=dict)  # seconds per part
+
+
+def _blkdiag_rot(R: np.ndarray) -> np.ndarray:
+    X = np.zeros((6, 6))
+    X[:3, :3] = R
+    X[3:, 3:] = R
+    return X
+
+
+class Controller:
+    def __init__(self, robot: Robot, variant: str, params: ControllerParams | None = None) -> None:
+        self.robot = robot
+        self.variant = get_variant(variant)
+        self.params = params or ControllerParams()
+        self.data = robot.model.createData()
+        g = self.params.gains
+        self.K_c, self.L_c, self.B_c = np.array(g.K_c), np.array(g.L_c), np.array(g.B_c)
+        self.D_c = np.array(com_damping(self.params, robot.mass))
+        self.hand_gains = tuple(np.array(x) for x in (g.K_hand, g.D_hand, g.L_hand, g.B_hand))
+        self.feet = tuple(robot.feet.values())
+        self.hands = tuple(robot.hands.values())
+        n, psi = robot.n, len(self.feet)
+        self.J_c = np.hstack([np.eye(6), np.zeros((6, n))])
+        self.J_pose = np.hstack([np.zeros((n, 6)), np.eye(n)])
+        tasks = ("int", "com", "pose") if self.variant.projected else ("int", "com")
+        c = self.params.contact
+        self.qp = WrenchQP(
+            psi, n, tasks, self.params.qp_backend, self.params.friction,
+            self.params.soft_order, self.params.soft_weight_base,
+        )  # fmt: skip
+        w = robot.mass * 9.81 / psi  # F_bal^d: the weight shared equally, CoP at the sole origins
+        self.F_des = np.tile([0.0, 0.0, w, 0.0, 0.0, 0.0], psi)
+        self.Q_diag = np.tile(np.array(c.Q_diag), psi)
+        x_min, x_max, y_min, y_max = robot.contact_rectangle
+        self._qp_consts = dict(
+            tau_max=robot.tau_max, F_des=self.F_des, Q_diag=self.Q_diag, mu=c.mu, f_min=c.f_min,
+            x_min=x_min, x_max=x_max, y_min=y_min, y_max=y_max,
+        )  # fmt: skip
+        self._last_tau = np.zeros(n)
+
+    def capture_reference(self, q: np.ndarray) -> Reference:
+        """The current poses as references (done after the robot has settled)."""
+        d = dynamics.compute(self.robot, self.data, q, np.zeros(self.robot.model.nv))
+        return Reference(
+            x_c=d.x_c.copy(),
+            R_c=d.R_c.copy(),
+            hands={h: (d.p[h].copy(), d.R[h].copy()) for h in self.hands},
+            theta=q[7:].copy(),
+        )
+
+    def tick(self, q: np.ndarray, v: np.ndarray, ref: Reference) -> TickResult:
+        t0 = time.perf_counter()
+        d = dynamics.compute(self.robot, self.data, q, v)
+        t1 = time.perf_counter()
+        K_h, D_h, L_h, B_h = self.hand_gains
+        F_int = np.concatenate([
+            cartesian_wrench(d.p[h], d.R[h], d.twist[h], *ref.hands[h], K_h, D_h, L_h, B_h) for h in self.hands
+        ])  # fmt: skip
+        F_c = cartesian_wrench(
+            d.x_c, d.R_c, d.xi[:6], ref.x_c, ref.R_c, self.K_c, self.D_c, self.L_c, self.B_c
+        )
+        g = self.params.gains
+        tau_pose = posture_torque(q[7:], v[6:], ref.theta, g.K_pose, g.D_pose)
+        t2 = time.perf_counter()
+        J_bal = np.vstack([d.J_t[f] for f in self.feet])
+        J = {"int": np.vstack([d.J_t[h] for h in self.hands]), "com": self.J_c, "pose": self.J_pose}
+        F = {"int": F_int, "com": F_c, "pose": tau_pose}
+        r, tau_after = task_columns(self.variant, J_bal, J, F, d.M_t_inv)
+        # G = J_balᵀ for wrenches given in the sole frames (DESIGN.md §4).
+        G = np.hstack([d.J_t[f].T @ _blkdiag_rot(d.R[f]) for f in self.feet])
+        t3 = time.perf_counter()
+        problem = WrenchProblem(G=G, r_tasks=r, g_u=d.g_t[:6].copy(), **self._qp_consts)
+        try:
+            sol = self.qp.solve(problem)
+        except WrenchQPError as exc:
+            log.error("%s; using its clipped fallback", exc)
+            sol = exc.fallback
+        t4 = time.perf_counter()
+        tau = sol.tau + tau_after
+        status = sol.status
+        if not np.all(np.isfinite(tau)):
+            log.error("non-finite torque; holding the previous one")
+            tau, status = self._last_tau.copy(), "failed"
+        self._last_tau = tau
+        timing = {"dynamics": t1 - t0, "tasks": t2 - t1, "hierarchy": t3 - t2, "qp": t4 - t3, "tick": t4 - t0}
+        return TickResult(
+            tau=tau, F_bal=sol.F_bal, qp_status=status, relaxed=sol.relaxed, dyn=d, timing=timing
+        )

@@ -1,0 +1,529 @@
+"""Scenario files: YAML -> frozen dataclasses, validated strictly at the edge.
+
+Schema (keys marked * are required; every other key is optional; unknown keys are errors)::
+
+    name*: com_step                 # results/<name>/: a letter or _, then letters, digits, _ or -
+    paper: "Fig. 3 (simulation)"    # free text, default ""
+    description: ...                # free text, default ""
+    robot*: toro                    # a folder <robots_dir>/<robot>/ holding robot.yaml
+    variants: [int_over_com, com_over_int, hro]   # distinct names of params.VARIANTS, default all
+    settle_time: 2.0                # s >= 0, default 2.0: standing before t = 0; references captured then
+    duration*: 8.0                  # s > 0 after t = 0
+    evaluate*: [hand_r_pos_err]     # distinct names of metrics.QUANTITIES
+    steady_state_window: 1.0        # s, 0 < window <= duration, default 1.0
+    references:                     # keys: com or a hand frame of the robot (robot.yaml `hands`)
+      <frame>: {position: TRAJ, orientation: TRAJ}  # each default {kind: constant}
+    loads:                          # static masses at hand frames; the plant feels them, the controller not
+      - {frame*: hand_r, mass*: 5.0, onset: 1.0}    # kg > 0; s >= 0, default 0
+    controller:                     # overrides of params.ControllerParams (defaults: Table II)
+      com_damping_z: damped         # params.COM_DAMPING_Z
+      qp_backend: qpoases           # params.QP_BACKENDS
+      friction: pyramid             # params.FRICTION_MODELS
+      soft_order: [pose, int, com]  # a permutation of params.SOFT_TASKS
+      soft_weight_base: 1.0e4       # > 0
+      gains: {K_c: [1500, 1500, 3000], K_pose: 10}  # fields of params.Gains, 3-lists or scalars as there;
+                                                    # stiffness > 0, damping (D_*, B_*) >= 0
+      contact: {f_min: 50, mu: 0.4, Q_diag: [6 numbers]}  # f_min >= 0, mu > 0, Q_diag > 0
+    plant:                          # params.PlantParams: MuJoCo-only, unknown to the controller
+      joint_damping: 0.0            # N·m·s/rad >= 0 on every actuated joint
+      joint_friction: 0.0           # N·m >= 0 (MuJoCo frictionloss)
+
+TRAJ, an offset from the pose captured at t = 0 (trajectories.py turns it into a function of time)::
+
+    {kind: constant}
+    {kind: step, time*: 1.0, offset*: [0, 0, 0.05]}             # position [m]
+    {kind: step, time*: 1.0, axis*: [1, 0, 0], angle_deg*: 10}  # orientation (world-frame axis)
+    {kind: ramped_sine, direction*: [0, 0, 1], amplitude*: 0.25, frequency*: 0.6,     # position [m]
+     ramp_up*: 5, hold*: 5, ramp_down*: 5, start: 0.5, phase_deg: 0}
+    {kind: ramped_sine, axis*: [1, 0, 0], amplitude_deg*: 12, ...same timing keys...}  # orientation
+
+Times (time, start, onset) are >= 0 and before `duration`; amplitudes and frequency > 0; ramp_up, hold,
+ramp_down >= 0 with a positive sum; axis and direction are non-zero and normalised here. Numbers must be
+finite; integers are accepted for floats, and a plain 1e-3 (a string to YAML 1.1) is read as a number.
+Every problem is a ScenarioError ``file:line: field.path: what is wrong (what is allowed)``.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Iterable, Sequence
+from dataclasses import asdict, dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any, NoReturn
+
+import yaml
+from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
+
+from hwbc_cli.errors import ScenarioError
+from hwbc_cli.metrics import QUANTITIES
+from hwbc_cli.params import (
+    COM_DAMPING_Z,
+    FRICTION_MODELS,
+    QP_BACKENDS,
+    SOFT_TASKS,
+    VARIANTS,
+    ContactParams,
+    ControllerParams,
+    Gains,
+    PlantParams,
+)
+
+MAX_BYTES = 1_000_000
+DEFAULT_SETTLE_TIME = 2.0
+DEFAULT_STEADY_STATE_WINDOW = 1.0
+TRAJECTORY_KINDS = ("constant", "step", "ramped_sine")
+_TOP_KEYS = (
+    "name",
+    "paper",
+    "description",
+    "robot",
+    "variants",
+    "settle_time",
+    "duration",
+    "evaluate",
+    "steady_state_window",
+    "references",
+    "loads",
+    "controller",
+    "plant",
+)
+_CHOICES = {"com_damping_z": COM_DAMPING_Z, "qp_backend": QP_BACKENDS, "friction": FRICTION_MODELS}
+_SINE_TIMING = ("frequency", "ramp_up", "hold", "ramp_down")
+# (kind, rotational) -> (required keys, optional keys) besides `kind`
+_TRAJ_KEYS = {
+    ("constant", False): ((), ()),
+    ("constant", True): ((), ()),
+    ("step", False): (("time", "offset"), ()),
+    ("step", True): (("time", "axis", "angle_deg"), ()),
+    ("ramped_sine", False): (("direction", "amplitude", *_SINE_TIMING), ("start", "phase_deg")),
+    ("ramped_sine", True): (("axis", "amplitude_deg", *_SINE_TIMING), ("start", "phase_deg")),
+}
+_NAME_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_-]{0,63}\Z")
+_PLAIN_NUMBER_RE = re.compile(r"[-+]?(\d[\d_]*\.?\d*|\.\d+)([eE][-+]?\d+)?\Z")
+_TAG = "tag:yaml.org,2002:"
+
+Vec3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class TrajectorySpec:
+    """One reference offset, field names as in the YAML; fields not used by `kind` are None."""
+
+    kind: str = "constant"
+    time: float | None = None  # step: switch time [s]
+    offset: Vec3 | None = None  # position step [m]
+    axis: Vec3 | None = None  # orientation step / sine: unit rotation axis, world frame
+    angle_deg: float | None = None  # orientation step
+    direction: Vec3 | None = None  # position sine: unit direction
+    amplitude: float | None = None  # position sine [m]
+    amplitude_deg: float | None = None  # orientation sine
+    frequency: float | None = None  # [Hz]
+    ramp_up: float | None = None  # [s]
+    hold: float | None = None  # [s]
+    ramp_down: float | None = None  # [s]
+    start: float | None = None  # sine: start of the ramp-up [s]
+    phase_deg: float | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        return {k: _plain(v) for k, v in asdict(self).items() if v is not None}
+
+
+@dataclass(frozen=True)
+class Reference:
+    position: TrajectorySpec = TrajectorySpec()
+    orientation: TrajectorySpec = TrajectorySpec()
+
+
+@dataclass(frozen=True)
+class Load:
+    """A static mass hanging at `frame` from `onset` on: a force mass*9.81 N downwards there."""
+
+    frame: str
+    mass: float
+    onset: float = 0.0
+
+
+@dataclass(frozen=True)
+class Scenario:
+    path: Path
+    name: str
+    paper: str
+    description: str
+    robot: str
+    variants: tuple[str, ...]
+    settle_time: float
+    duration: float
+    evaluate: tuple[str, ...]
+    steady_state_window: float
+    references: dict[str, Reference]  # every frame (com and each hand), missing ones constant
+    loads: tuple[Load, ...]
+    params: ControllerParams = field(default_factory=ControllerParams)
+    plant: PlantParams = field(default_factory=PlantParams)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The fully resolved scenario; yaml.safe_dump of it is a valid scenario file (path not included)."""
+        return {
+            "name": self.name,
+            "paper": self.paper,
+            "description": self.description,
+            "robot": self.robot,
+            "variants": list(self.variants),
+            "settle_time": self.settle_time,
+            "duration": self.duration,
+            "evaluate": list(self.evaluate),
+            "steady_state_window": self.steady_state_window,
+            "references": {
+                f: {"position": r.position.to_dict(), "orientation": r.orientation.to_dict()}
+                for f, r in self.references.items()
+            },
+            "loads": [asdict(load) for load in self.loads],
+            "controller": _plain(asdict(self.params)),
+            "plant": asdict(self.plant),
+        }
+
+
+def load_scenario(path: str | Path, robots_dir: str | Path = Path("robots")) -> Scenario:
+    """Read and validate one scenario file; every problem is a ScenarioError naming file, line and field."""
+    path, file = Path(path), str(path)
+    try:
+        size = path.stat().st_size
+        if not path.is_file():
+            raise ScenarioError(f"{file}: not a file")
+        if size > MAX_BYTES:
+            raise ScenarioError(f"{file}: {size} bytes is more than the {MAX_BYTES} bytes allowed")
+        text = path.read_bytes().decode("utf-8")
+    except FileNotFoundError:
+        raise ScenarioError(f"{file}: no such file") from None
+    except UnicodeDecodeError as e:
+        raise ScenarioError(f"{file}: not UTF-8 text ({e.reason} at byte {e.start})") from None
+    except OSError as e:
+        raise ScenarioError(f"{file}: cannot read: {e.strerror or e}") from None
+    try:
+        root = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.MarkedYAMLError as e:
+        mark = e.problem_mark or e.context_mark
+        line = f"{mark.line + 1}:" if mark is not None else ""
+        what = "; ".join(x for x in (e.context, e.problem) if x)
+        raise ScenarioError(f"{file}:{line} invalid YAML: {what}") from None
+    except yaml.reader.ReaderError as e:
+        line = text[: e.position].count("\n") + 1
+        msg = f"{file}:{line}: invalid YAML: character #x{e.character:04x} is not allowed"
+        raise ScenarioError(msg) from None
+    except yaml.YAMLError as e:
+        raise ScenarioError(f"{file}: invalid YAML: {e}") from None
+    except RecursionError:
+        raise ScenarioError(f"{file}: invalid YAML: nested too deeply") from None
+    if root is None:
+        raise ScenarioError(f"{file}:1: (top level): the file is empty; expected keys {', '.join(_TOP_KEYS)}")
+    return _Reader(file, Path(robots_dir)).scenario(root, path)
+
+
+def load_scenarios(paths: Iterable[str | Path], robots_dir: str | Path = Path("robots")) -> list[Scenario]:
+    """Files as given, a directory as every *.yaml in it (sorted); names must be unique across the batch."""
+    files: list[Path] = []
+    for p in map(Path, paths):
+        if p.is_dir():
+            found = sorted(p.glob("*.yaml"))
+            if not found:
+                raise ScenarioError(f"{p}: directory holds no *.yaml scenario files")
+            files += found
+        else:
+            files.append(p)
+    scenarios, seen = [], {}
+    for f in files:
+        s = load_scenario(f, robots_dir)
+        if s.name in seen:
+            raise ScenarioError(f"{f}: name: {s.name!r} is also the name of {seen[s.name]} (results collide)")
+        seen[s.name] = f
+        scenarios.append(s)
+    return scenarios
+
+
+def _plain(v: Any) -> Any:
+    """Tuples -> lists, recursively, so the result is YAML/JSON-safe."""
+    if isinstance(v, dict):
+        return {k: _plain(x) for k, x in v.items()}
+    if isinstance(v, tuple | list):
+        return [_plain(x) for x in v]
+    return v
+
+
+def _join(path: str, key: str | int) -> str:
+    if isinstance(key, int):
+        return f"{path}[{key}]"
+    return f"{path}.{key}" if path else key
+
+
+def _show(node: Node) -> str:
+    """How a node looks in an error message."""
+    if isinstance(node, MappingNode):
+        return "a mapping"
+    if isinstance(node, SequenceNode):
+        return "a list"
+    text = node.value if len(node.value) <= 40 else node.value[:37] + "..."
+    kind = node.tag.removeprefix(_TAG)
+    names = {"null": "null", "bool": "a boolean", "int": "an integer", "float": "a number", "str": "a string"}
+    return f"{names.get(kind, 'a value tagged ' + node.tag)} {text!r}" if kind != "null" else "null"
+
+
+class _Reader:
+    """Walks the composed node tree; every node keeps its line for the error message."""
+
+    def __init__(self, file: str, robots_dir: Path) -> None:
+        self.file, self.robots_dir = file, robots_dir
+
+    def fail(self, node: Node, path: str, msg: str) -> NoReturn:
+        raise ScenarioError(f"{self.file}:{node.start_mark.line + 1}: {path or '(top level)'}: {msg}")
+
+    # -- typed leaves --------------------------------------------------------------------------------------
+    def mapping(
+        self, node: Node, path: str, allowed: Sequence[str], required: Sequence[str] = (), what: str = "key"
+    ) -> dict[str, Node]:
+        if not isinstance(node, MappingNode):
+            self.fail(node, path, f"expected a mapping with keys {', '.join(allowed)}, got {_show(node)}")
+        out: dict[str, Node] = {}
+        for k, v in node.value:
+            if not (isinstance(k, ScalarNode) and k.tag == _TAG + "str"):
+                self.fail(k, path, f"keys must be plain strings ({', '.join(allowed)}), got {_show(k)}")
+            if k.value not in allowed:
+                self.fail(k, _join(path, k.value), f"unknown {what}; allowed: {', '.join(allowed)}")
+            if k.value in out:
+                self.fail(k, _join(path, k.value), "duplicate key")
+            out[k.value] = v
+        for key in required:
+            if key not in out:
+                self.fail(node, _join(path, key), f"required {what} missing")
+        return out
+
+    def number(self, node: Node, path: str, low: float | None = None, strict: bool = False) -> float:
+        """A finite float; with `low`, value >= low (or > low if strict)."""
+        value = math.nan
+        if isinstance(node, ScalarNode) and node.tag in (_TAG + "int", _TAG + "float"):
+            try:
+                value = float(yaml.constructor.SafeConstructor().construct_object(node))
+            except (ValueError, OverflowError, TypeError, yaml.YAMLError):
+                self.fail(node, path, f"{_show(node)} is not a usable number")
+        elif (
+            isinstance(node, ScalarNode)
+            and node.tag == _TAG + "str"
+            and node.style is None
+            and _PLAIN_NUMBER_RE.match(node.value)
+        ):
+            value = float(node.value)
+        else:
+            self.fail(node, path, f"expected a number, got {_show(node)}")
+        if not math.isfinite(value):
+            self.fail(node, path, f"{node.value!r} must be a finite number")
+        if low is not None and (value < low or (strict and value == low)):
+            self.fail(node, path, f"{value:g} must be {'>' if strict else '>='} {low:g}")
+        return value
+
+    def string(self, node: Node, path: str, choices: Sequence[str] | None = None) -> str:
+        allowed = f" (one of {', '.join(choices)})" if choices is not None else ""
+        if not (isinstance(node, ScalarNode) and node.tag == _TAG + "str"):
+            self.fail(node, path, f"expected a string{allowed}, got {_show(node)}")
+        if choices is not None and node.value not in choices:
+            shown = node.value if len(node.value) <= 40 else node.value[:37] + "..."
+            self.fail(node, path, f"{shown!r} is not one of {', '.join(choices) or '(none available)'}")
+        return node.value
+
+    def sequence(self, node: Node, path: str, what: str) -> list[Node]:
+        if not isinstance(node, SequenceNode):
+            self.fail(node, path, f"expected a list of {what}, got {_show(node)}")
+        return node.value
+
+    def names(self, node: Node, path: str, choices: Sequence[str]) -> tuple[str, ...]:
+        """A non-empty list of distinct names from `choices`."""
+        items = self.sequence(node, path, f"names from {', '.join(choices)}")
+        if not items:
+            self.fail(node, path, f"must not be empty; choose from {', '.join(choices)}")
+        out: list[str] = []
+        for i, item in enumerate(items):
+            name = self.string(item, _join(path, i), choices)
+            if name in out:
+                self.fail(item, _join(path, i), f"{name!r} is listed twice")
+            out.append(name)
+        return tuple(out)
+
+    def vector(
+        self,
+        node: Node,
+        path: str,
+        n: int,
+        low: float | None = None,
+        strict: bool = False,
+        unit: bool = False,
+    ) -> tuple[float, ...]:
+        items = self.sequence(node, path, f"{n} numbers")
+        if len(items) != n:
+            self.fail(node, path, f"expected {n} numbers, got {len(items)}")
+        v = tuple(self.number(x, _join(path, i), low, strict) for i, x in enumerate(items))
+        if unit:
+            norm = math.sqrt(sum(x * x for x in v))
+            if norm < 1e-9:
+                self.fail(node, path, "must be a non-zero vector")
+            v = tuple(x / norm for x in v)
+        return v
+
+    # -- sections ------------------------------------------------------------------------------------------
+    def scenario(self, root: Node, path: Path) -> Scenario:
+        top = self.mapping(root, "", _TOP_KEYS, required=("name", "robot", "duration", "evaluate"))
+        name = self.string(top["name"], "name")
+        if not _NAME_RE.match(name):
+            self.fail(
+                top["name"],
+                "name",
+                f"{name[:40]!r} is not a simple identifier (a letter or _, then "
+                "letters, digits, _ or -; at most 64 characters)",
+            )
+        hands = self.robot_hands(top["robot"])
+        duration = self.number(top["duration"], "duration", 0.0, strict=True)
+        window = DEFAULT_STEADY_STATE_WINDOW
+        if "steady_state_window" in top:
+            window = self.number(top["steady_state_window"], "steady_state_window", 0.0, strict=True)
+        if window > duration:
+            self.fail(
+                top.get("steady_state_window", top["duration"]),
+                "steady_state_window",
+                f"{window:g} s is longer than the duration {duration:g} s",
+            )
+        frames = ("com", *hands)
+        refs = {f: Reference() for f in frames}
+        if "references" in top:
+            for frame, node in self.mapping(top["references"], "references", frames, what="frame").items():
+                p = _join("references", frame)
+                entry = self.mapping(node, p, ("position", "orientation"))
+                refs[frame] = Reference(
+                    *(
+                        self.trajectory(entry[k], _join(p, k), k == "orientation", duration)
+                        if k in entry
+                        else TrajectorySpec()
+                        for k in ("position", "orientation")
+                    )
+                )
+        return Scenario(
+            path=path,
+            name=name,
+            paper=self.string(top["paper"], "paper") if "paper" in top else "",
+            description=self.string(top["description"], "description") if "description" in top else "",
+            robot=top["robot"].value,
+            variants=self.names(top["variants"], "variants", VARIANTS) if "variants" in top else VARIANTS,
+            settle_time=(
+                self.number(top["settle_time"], "settle_time", 0.0)
+                if "settle_time" in top
+                else DEFAULT_SETTLE_TIME
+            ),
+            duration=duration,
+            evaluate=self.names(top["evaluate"], "evaluate", tuple(QUANTITIES)),
+            steady_state_window=window,
+            references=refs,
+            loads=self.loads(top["loads"], hands, duration) if "loads" in top else (),
+            params=self.controller(top["controller"]) if "controller" in top else ControllerParams(),
+            plant=self.overrides(top["plant"], "plant", PlantParams(), lambda f: False)
+            if "plant" in top
+            else PlantParams(),
+        )
+
+    def robot_hands(self, node: Node) -> tuple[str, ...]:
+        """The hand frame names of robots_dir/<robot>/robot.yaml."""
+        robot = self.string(node, "robot")
+        file = self.robots_dir / robot / "robot.yaml"
+        if not (_NAME_RE.match(robot) and file.is_file()):
+            known = sorted(p.parent.name for p in self.robots_dir.glob("*/robot.yaml"))
+            self.fail(
+                node,
+                "robot",
+                f"{robot[:40]!r} is not one of {', '.join(known) or '(none)'} "
+                f"(robots found in {self.robots_dir}/)",
+            )
+        try:
+            data = yaml.safe_load(file.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, yaml.YAMLError) as e:
+            self.fail(node, "robot", f"cannot read {file}: {e}")
+        hands = data.get("hands") if isinstance(data, dict) else None
+        if not (isinstance(hands, dict) and hands and all(isinstance(v, str) for v in hands.values())):
+            self.fail(node, "robot", f"{file} has no 'hands' mapping (e.g. {{right: hand_r, left: hand_l}})")
+        return tuple(hands.values())
+
+    def trajectory(self, node: Node, path: str, rotational: bool, duration: float) -> TrajectorySpec:
+        kinds = ", ".join(TRAJECTORY_KINDS)
+        if not isinstance(node, MappingNode):
+            self.fail(node, path, f"expected a mapping with kind: {kinds}; got {_show(node)}")
+        kind_node = next((v for k, v in node.value if isinstance(k, ScalarNode) and k.value == "kind"), None)
+        if kind_node is None:
+            self.fail(node, _join(path, "kind"), f"required key missing (one of {kinds})")
+        kind = self.string(kind_node, _join(path, "kind"), TRAJECTORY_KINDS)
+        required, optional = _TRAJ_KEYS[(kind, rotational)]
+        entries = self.mapping(node, path, ("kind", *required, *optional), required)
+        values: dict[str, Any] = {"start": 0.0, "phase_deg": 0.0} if kind == "ramped_sine" else {}
+        for key, v in entries.items():
+            p = _join(path, key)
+            if key in ("time", "start"):
+                values[key] = self.number(v, p, 0.0)
+                if values[key] >= duration:
+                    self.fail(v, p, f"{values[key]:g} s is not before the end ({duration:g} s)")
+            elif key in ("axis", "direction"):
+                values[key] = self.vector(v, p, 3, unit=True)
+            elif key == "offset":
+                values[key] = self.vector(v, p, 3)
+            elif key in ("angle_deg", "phase_deg"):
+                values[key] = self.number(v, p)
+            elif key in ("amplitude", "amplitude_deg", "frequency"):
+                values[key] = self.number(v, p, 0.0, strict=True)
+            elif key in ("ramp_up", "hold", "ramp_down"):
+                values[key] = self.number(v, p, 0.0)
+        if kind == "ramped_sine" and values["ramp_up"] + values["hold"] + values["ramp_down"] <= 0.0:
+            self.fail(node, path, "ramp_up + hold + ramp_down must be > 0")
+        return TrajectorySpec(kind=kind, **values)
+
+    def loads(self, node: Node, hands: Sequence[str], duration: float) -> tuple[Load, ...]:
+        out = []
+        for i, item in enumerate(self.sequence(node, "loads", "{frame, mass, onset} mappings")):
+            p = _join("loads", i)
+            entry = self.mapping(item, p, ("frame", "mass", "onset"), ("frame", "mass"))
+            po = _join(p, "onset")
+            onset = self.number(entry["onset"], po, 0.0) if "onset" in entry else 0.0
+            if onset >= duration:
+                self.fail(entry["onset"], po, f"{onset:g} s is not before the end ({duration:g} s)")
+            out.append(
+                Load(
+                    frame=self.string(entry["frame"], _join(p, "frame"), hands),
+                    mass=self.number(entry["mass"], _join(p, "mass"), 0.0, strict=True),
+                    onset=onset,
+                )
+            )
+        return tuple(out)
+
+    def controller(self, node: Node) -> ControllerParams:
+        keys = (*_CHOICES, "soft_order", "soft_weight_base", "gains", "contact")
+        entries = self.mapping(node, "controller", keys)
+        defaults = ControllerParams()
+        changes: dict[str, Any] = {}
+        for key, v in entries.items():
+            p = _join("controller", key)
+            if key in _CHOICES:
+                changes[key] = self.string(v, p, _CHOICES[key])
+            elif key == "soft_order":
+                changes[key] = self.names(v, p, SOFT_TASKS)
+                if len(changes[key]) != len(SOFT_TASKS):
+                    self.fail(v, p, f"must list each of {', '.join(SOFT_TASKS)} exactly once")
+            elif key == "soft_weight_base":
+                changes[key] = self.number(v, p, 0.0, strict=True)
+            elif key == "gains":  # damping (D_*, B_*) may be zero, stiffness must be positive
+                changes[key] = self.overrides(v, p, defaults.gains, lambda f: not f.startswith(("D_", "B_")))
+            elif key == "contact":
+                changes[key] = self.overrides(v, p, defaults.contact, lambda f: f != "f_min")
+        return replace(defaults, **changes)
+
+    def overrides(self, node: Node, path: str, base: Gains | ContactParams | PlantParams, strict: Any) -> Any:
+        """replace(base, ...) with values shaped like base's fields, all >= 0 (> 0 if strict(name))."""
+        names = [f.name for f in fields(base)]
+        changes: dict[str, Any] = {}
+        for key, v in self.mapping(node, path, names).items():
+            default = getattr(base, key)
+            if isinstance(default, tuple):
+                changes[key] = self.vector(v, _join(path, key), len(default), 0.0, strict(key))
+            else:
+                changes[key] = self.number(v, _join(path, key), 0.0, strict(key))
+        return replace(base, **changes)

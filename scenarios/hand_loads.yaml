@@ -1,0 +1,26 @@
+# Paper Sec. III, Fig. 7 (experiment, run here in simulation): external forces at the hands, evaluated at the
+# CoM frame C.
+# From the paper: 5 kg weights attached to the right and to the left hand, unknown to the controller.
+# Open choices: both loads act from t = 1 s on, as a static 5 kg * 9.81 m/s^2 = 49.05 N downward force at each
+# hand frame applied to the plant only (the controller does not know it; the hand references stay constant).
+# The run lasts 10 s so the steady state is reached; it is taken as the mean over the last 2 s.
+name: hand_loads
+paper: "Fig. 7 (experiment)"
+description: >-
+  5 kg hang at each hand from t = 1 s on. Expected: HRO and Int-over-CoM have negligible steady-state CoM
+  error; CoM-over-Int a large one.
+robot: toro
+variants: [int_over_com, com_over_int, hro]
+settle_time: 2.0
+duration: 10.0
+evaluate: [com_pos_err, com_rot_err]
+steady_state_window: 2.0
+loads:
+  - {frame: hand_r, mass: 5.0, onset: 1.0}
+  - {frame: hand_l, mass: 5.0, onset: 1.0}
+# The paper ran this one on the real TORO, whose joints have friction (the paper names it as the dominant
+# coupling, Sec. III). The simulated plant gets viscous joint damping, which the controller does not know.
+# Without it the frictionless plant resonates with the 0.6 Hz hand motion and Int-over-CoM and HRO fall
+# (README, "Deviations from the paper"). Set joint_damping: 0 to see that.
+plant:
+  joint_damping: 2.0
