@@ -9,15 +9,17 @@ from __future__ import annotations
 import logging
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
+import pinocchio as pin
 
 from . import dynamics
 from .hierarchy import get_variant, task_columns
 from .params import ControllerParams, com_damping
 from .robot import Robot
 from .tasks import cartesian_wrench, posture_torque
-from .wrench_qp import WrenchProblem, WrenchQP, WrenchQPError
+from .wrench_qp import FixedWrenchQP, WrenchQP, WrenchQPError
 
 log = logging.getLogger(__name__)
 
@@ -40,13 +42,6 @@ class TickResult:
     relaxed: tuple[str, ...]
     dyn: dynamics.ComDynamics
     timing: dict[str, float] = field(default_factory=dict)  # seconds per part
-
-
-def _blkdiag_rot(R: np.ndarray) -> np.ndarray:
-    X = np.zeros((6, 6))
-    X[:3, :3] = R
-    X[3:, 3:] = R
-    return X
 
 
 class Controller:
@@ -74,11 +69,20 @@ class Controller:
         self.F_des = np.tile([0.0, 0.0, w, 0.0, 0.0, 0.0], psi)
         self.Q_diag = np.tile(np.array(c.Q_diag), psi)
         x_min, x_max, y_min, y_max = robot.contact_rectangle
-        self._qp_consts = dict(
+        self._qp_consts: dict[str, Any] = dict(
             tau_max=robot.tau_max, F_des=self.F_des, Q_diag=self.Q_diag, mu=c.mu, f_min=c.f_min,
             x_min=x_min, x_max=x_max, y_min=y_min, y_max=y_max,
         )  # fmt: skip
+        self.tick_qp = FixedWrenchQP(self.qp, **self._qp_consts)
+        # g̃ = T⁻ᵀ g = (m g₀, 0, ..., 0) (DESIGN.md §5): the upper six rows of eq. (11)'s right side.
+        m_total = pin.computeTotalMass(robot.model)
+        self.g_u = np.concatenate([-m_total * robot.model.gravity.linear, np.zeros(3)])
         self._last_tau = np.zeros(n)
+        # dynamics.compute stacks the J̃_k in robot.frame_ids order; feet then hands lets the
+        # controller slice J_bal and J_int out of that stack instead of stacking again.
+        order = tuple(robot.frame_ids)
+        self._stacked = order[:psi] == self.feet and order[psi : psi + len(self.hands)] == self.hands
+        self._g = (float(g.K_pose), float(g.D_pose))
 
     def capture_reference(self, q: np.ndarray) -> Reference:
         """The current poses as references (done after the robot has settled)."""
@@ -91,8 +95,10 @@ class Controller:
         )
 
     def tick(self, q: np.ndarray, v: np.ndarray, ref: Reference) -> TickResult:
+        """τ for the state (q, v) (pinocchio) and the references. timing: seconds per part."""
+        timing: dict[str, float] = {}
         t0 = time.perf_counter()
-        d = dynamics.compute(self.robot, self.data, q, v)
+        d = dynamics.compute(self.robot, self.data, q, v, timing)
         t1 = time.perf_counter()
         K_h, D_h, L_h, B_h = self.hand_gains
         F_int = np.concatenate([
@@ -101,30 +107,39 @@ class Controller:
         F_c = cartesian_wrench(
             d.x_c, d.R_c, d.xi[:6], ref.x_c, ref.R_c, self.K_c, self.D_c, self.L_c, self.B_c
         )
-        g = self.params.gains
-        tau_pose = posture_torque(q[7:], v[6:], ref.theta, g.K_pose, g.D_pose)
+        tau_pose = posture_torque(q[7:], v[6:], ref.theta, *self._g)
         t2 = time.perf_counter()
-        J_bal = np.vstack([d.J_t[f] for f in self.feet])
-        J = {"int": np.vstack([d.J_t[h] for h in self.hands]), "com": self.J_c, "pose": self.J_pose}
+        nF = 6 * len(self.feet)
+        if self._stacked:
+            J_bal, J_int = d.J_t_stack[:nF], d.J_t_stack[nF : nF + 6 * len(self.hands)]
+        else:
+            J_bal = np.vstack([d.J_t[f] for f in self.feet])
+            J_int = np.vstack([d.J_t[h] for h in self.hands])
+        J = {"int": J_int, "com": self.J_c, "pose": self.J_pose}
         F = {"int": F_int, "com": F_c, "pose": tau_pose}
         r, tau_after = task_columns(self.variant, J_bal, J, F, d.M_t_inv)
-        # G = J_balᵀ for wrenches given in the sole frames (DESIGN.md §4).
-        G = np.hstack([d.J_t[f].T @ _blkdiag_rot(d.R[f]) for f in self.feet])
+        # G = J_balᵀ diag(R_f, R_f, ...) for wrenches given in the sole frames (DESIGN.md §4):
+        # each 3-row block of J_bal (linear, angular per foot) rotated into its sole frame.
+        R_t = np.array([d.R[f].T for f in self.feet for _ in (0, 1)])  # (2ψ, 3, 3)
+        G = (R_t @ J_bal.reshape(2 * len(self.feet), 3, -1)).reshape(nF, -1).T
         t3 = time.perf_counter()
-        problem = WrenchProblem(G=G, r_tasks=r, g_u=d.g_t[:6].copy(), **self._qp_consts)
         try:
-            sol = self.qp.solve(problem)
+            sol = self.tick_qp.solve(G, r, self.g_u)
         except WrenchQPError as exc:
             log.error("%s; using its clipped fallback", exc)
             sol = exc.fallback
         t4 = time.perf_counter()
         tau = sol.tau + tau_after
         status = sol.status
-        if not np.all(np.isfinite(tau)):
+        if not np.isfinite(tau).all():
             log.error("non-finite torque; holding the previous one")
             tau, status = self._last_tau.copy(), "failed"
         self._last_tau = tau
-        timing = {"dynamics": t1 - t0, "tasks": t2 - t1, "hierarchy": t3 - t2, "qp": t4 - t3, "tick": t4 - t0}
+        t5 = time.perf_counter()
+        timing.update(
+            dynamics=t1 - t0, tasks=t2 - t1, hierarchy=t3 - t2, qp_build=self.tick_qp.t_build,
+            qp_solve=self.tick_qp.t_solve, qp=t4 - t3, tick=t5 - t0,
+        )  # fmt: skip
         return TickResult(
             tau=tau, F_bal=sol.F_bal, qp_status=status, relaxed=sol.relaxed, dyn=d, timing=timing
         )

@@ -8,11 +8,15 @@ joint velocities. With pinocchio's v (base twist in the base frame), ξ = T v wi
 and M̃ = T⁻ᵀ M T⁻¹, g̃ = T⁻ᵀ g, M̃⁻¹ = T M⁻¹ Tᵀ, J̃_k = J_k T⁻¹, J_c = [I_6 0], J_pose = [0 I_n].
 Frame Jacobians J_k are LOCAL_WORLD_ALIGNED: (linear velocity of the frame origin, angular
 velocity), both in W axes. Placements follow pinocchio's oMf ("frame f in the world o").
+
+The controller needs M̃⁻¹ only (hierarchy.py), never M̃: `ComDynamics.M_t` is formed on first use.
 """
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import pinocchio as pin
@@ -22,7 +26,7 @@ from .robot import Robot
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
-@dataclass
+@dataclass(eq=False)
 class ComDynamics:
     """One configuration's quantities in CoM coordinates. Frame dicts are keyed by frame name."""
 
@@ -31,61 +35,96 @@ class ComDynamics:
     xi: np.ndarray  # (6+n,) ξ = T v
     T: np.ndarray
     T_inv: np.ndarray
-    M_t: np.ndarray  # M̃
     M_t_inv: np.ndarray  # M̃⁻¹
-    g_t: np.ndarray  # g̃
     p: dict[str, np.ndarray]  # frame origin in W
     R: dict[str, np.ndarray]  # frame orientation in W
-    J_t: dict[str, np.ndarray]  # J̃_k (6, 6+n)
+    J_t: dict[str, np.ndarray]  # J̃_k (6, 6+n), views into J_t_stack
     twist: dict[str, np.ndarray]  # (v, ω) of the frame in W axes
+    frames: tuple[str, ...]  # row-block order of J_t_stack
+    J_t_stack: np.ndarray  # (6 · len(frames), 6+n): the J̃_k stacked
+    model: pin.Model
+    q: np.ndarray  # the configuration, for the quantities formed on first use
+
+    @cached_property
+    def M(self) -> np.ndarray:
+        """M in pinocchio coordinates (not needed by the controller; for checks)."""
+        return pin.crba(self.model, self.model.createData(), self.q).copy()
+
+    @cached_property
+    def M_t(self) -> np.ndarray:
+        """M̃ = T⁻ᵀ M T⁻¹ (not needed by the controller; for checks)."""
+        return self.T_inv.T @ self.M @ self.T_inv
+
+    @cached_property
+    def g_t(self) -> np.ndarray:
+        """g̃ = T⁻ᵀ g = (m g₀, 0, …, 0) to round-off (the controller uses m g₀ directly)."""
+        return self.T_inv.T @ pin.computeGeneralizedGravity(self.model, self.model.createData(), self.q)
+
+
+_IDENTITY: dict[int, np.ndarray] = {}
+
+
+def _identity(n: int) -> np.ndarray:
+    """A shared read-only I_n to copy from (np.eye costs more than a copy)."""
+    if n not in _IDENTITY:
+        _IDENTITY[n] = np.eye(n)
+        _IDENTITY[n].flags.writeable = False
+    return _IDENTITY[n]
 
 
 def com_transform(J_com: np.ndarray, R_base: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """T and T⁻¹ (closed form). J_com: (3, 6+n), R_base: base orientation in W."""
-    nv = J_com.shape[1]
-    T = np.eye(nv)
+    """T and T⁻¹ (closed form). J_com: (3, 6+n), R_base: base orientation in W.
+
+    ẋ_c = A_l v_lin + A_a ω_b + A_θ θ̇ with A_l = R_base (the CoM moves rigidly with the base
+    translation, pinocchio's v_lin is in the base frame), so A_l⁻¹ = R_baseᵀ.
+    """
+    eye = _identity(J_com.shape[1])
+    T = eye.copy()
     T[:3] = J_com
-    T[3:6, :6] = 0.0
     T[3:6, 3:6] = R_base
-    # ẋ_c = A_l v_lin + A_a ω_b + A_θ θ̇ with A_l = R_base (CoM moves with the base translation).
-    A_l_inv = np.linalg.inv(J_com[:, :3])
-    T_inv = np.eye(nv)
+    T_inv = eye.copy()
+    A_l_inv = R_base.T
     T_inv[:3, :3] = A_l_inv
-    T_inv[:3, 3:6] = -A_l_inv @ J_com[:, 3:6] @ R_base.T
-    T_inv[:3, 6:] = -A_l_inv @ J_com[:, 6:]
-    T_inv[3:6, 3:6] = R_base.T
+    T_inv[:3, 3:] = -(A_l_inv @ J_com[:, 3:])  # −A_l⁻¹ [A_a A_θ]
+    T_inv[:3, 3:6] = T_inv[:3, 3:6] @ A_l_inv  # the base angular velocity is in W: ω_b = Rᵀ ω_c
+    T_inv[3:6, 3:6] = A_l_inv
     return T, T_inv
 
 
-def compute(robot: Robot, data: pin.Data, q: np.ndarray, v: np.ndarray) -> ComDynamics:
-    """All CoM-coordinate quantities at (q, v), for the robot's sole and hand frames."""
+def compute(
+    robot: Robot, data: pin.Data, q: np.ndarray, v: np.ndarray, timing: dict[str, float] | None = None
+) -> ComDynamics:
+    """All CoM-coordinate quantities at (q, v), for the robot's sole and hand frames.
+
+    timing, if given, receives the seconds spent in pinocchio ("pinocchio") and after ("com_coords").
+    M, M̃ and g̃ are formed only when read (ComDynamics properties).
+    """
+    t0 = time.perf_counter()
     model = robot.model
-    pin.forwardKinematics(model, data, q, v)
-    pin.computeJointJacobians(model, data, q)
+    pin.computeJointJacobians(model, data, q)  # forward kinematics + joint Jacobians
     pin.updateFramePlacements(model, data)
-    J_com = pin.jacobianCenterOfMass(model, data, q, False)
+    J_com = pin.jacobianCenterOfMass(model, data, False)  # uses the kinematics above
     x_c = data.com[0].copy()
-    M = pin.crba(model, data, q)
-    M = np.triu(M) + np.triu(M, 1).T
+    # pinocchio ≥ 3 fills both triangles of M⁻¹ (tests/test_fast_path.py checks it).
     M_inv = pin.computeMinverse(model, data, q)
-    M_inv = np.triu(M_inv) + np.triu(M_inv, 1).T
-    g = pin.computeGeneralizedGravity(model, data, q)
-
+    names, fids = tuple(robot.frame_ids), tuple(robot.frame_ids.values())
+    J = np.concatenate([pin.getFrameJacobian(model, data, fid, LWA) for fid in fids])
+    H = np.array([data.oMf[fid].homogeneous for fid in fids])  # (k, 4, 4) oMf
     R_base = data.oMi[1].rotation.copy()
-    T, T_inv = com_transform(J_com, R_base)
-    M_t = T_inv.T @ M @ T_inv
-    M_t_inv = T @ M_inv @ T.T
-    g_t = T_inv.T @ g
+    t1 = time.perf_counter()
 
-    p, R, J_t, twist = {}, {}, {}, {}
-    for name, fid in robot.frame_ids.items():
-        oMf = data.oMf[fid]
-        p[name] = oMf.translation.copy()
-        R[name] = oMf.rotation.copy()
-        J = pin.getFrameJacobian(model, data, fid, LWA)
-        J_t[name] = J @ T_inv
-        twist[name] = J @ v
-    return ComDynamics(
-        x_c=x_c, R_c=R_base, xi=T @ v, T=T, T_inv=T_inv, M_t=M_t, M_t_inv=M_t_inv, g_t=g_t,
-        p=p, R=R, J_t=J_t, twist=twist,
+    T, T_inv = com_transform(J_com, R_base)
+    M_t_inv = T @ M_inv @ T.T
+    J_t_stack = J @ T_inv
+    twists = J @ v
+    d = ComDynamics(
+        x_c=x_c, R_c=R_base, xi=T @ v, T=T, T_inv=T_inv, M_t_inv=M_t_inv,
+        p={name: H[i, :3, 3] for i, name in enumerate(names)},
+        R={name: H[i, :3, :3] for i, name in enumerate(names)},
+        J_t={name: J_t_stack[6 * i : 6 * i + 6] for i, name in enumerate(names)},
+        twist={name: twists[6 * i : 6 * i + 6] for i, name in enumerate(names)},
+        frames=names, J_t_stack=J_t_stack, model=model, q=q.copy(),
     )  # fmt: skip
+    if timing is not None:
+        timing["pinocchio"], timing["com_coords"] = t1 - t0, time.perf_counter() - t1
+    return d

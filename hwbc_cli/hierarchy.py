@@ -15,6 +15,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as sla
+from scipy.linalg.lapack import dpotrf as _potrf
+from scipy.linalg.lapack import dpotrs as _potrs
+from scipy.linalg.lapack import dtrtrs as _trtrs
 
 from .errors import HwbcError
 from .params import VARIANTS
@@ -80,16 +83,36 @@ def task_columns(
     Returns r = {k: N_k J_kᵀ F_k} (each (6+n,)) and tau_after (n,): zero for the hierarchical
     variants; −N_null τ_pose for HRO (the sign makes the posture a spring toward θ^d, see the
     README's deviations: the paper prints +).
+
+    One factorization serves every level: J_aug,i is a leading row block of
+    J_all = [J_bal; J_2; J_3], so Λ_i⁻¹ = J_aug,i M̃⁻¹ J_aug,iᵀ is a leading principal block of
+    J_all M̃⁻¹ J_allᵀ = L Lᵀ and its Cholesky factor is the leading block L_i of L. Forward
+    substitution with L gives L_i⁻¹ b for every level at once; zeroing the rows below m_i and
+    back-substituting with Lᵀ gives Λ_i (J_aug,i M̃⁻¹ w_i) padded with zeros.
     """
     n = M_t_inv.shape[0] - 6
+    w = [J[k].T @ F[k] for k in variant.order]
     if not variant.projected:
-        r = {k: J[k].T @ F[k] for k in variant.order}
         J_theta = np.vstack([J_bal, J["int"]])[:, 6:]
-        tau_after = -null_projector_joint(J_theta) @ F["pose"]
-        return r, tau_after
-    r = {}
-    J_aug = J_bal
-    for k in (*variant.order, "pose"):
-        r[k] = project(J[k].T @ F[k], J_aug, M_t_inv)
-        J_aug = np.vstack([J_aug, J[k]])
-    return r, np.zeros(n)
+        tau = F["pose"]
+        c, info = _potrf(J_theta @ J_theta.T, lower=1)
+        y, info2 = _potrs(c, J_theta @ tau, lower=1)
+        if info or info2:
+            raise np.linalg.LinAlgError("J_θ J_θᵀ is not positive definite (HRO null space)")
+        return dict(zip(variant.order, w, strict=True)), J_theta.T @ y - tau
+    k2, k3 = variant.order
+    J_all = np.concatenate([J_bal, J[k2], J[k3]])
+    m_1, m_2 = len(J_bal), len(J_bal) + len(J[k2])  # rows of J_aug on levels 2 and 3
+    W = np.zeros((6 + n, 3))
+    W[:, 0], W[:, 1] = w
+    W[6:, 2] = F["pose"]  # J_poseᵀ τ_pose
+    P = J_all @ M_t_inv
+    L, info = _potrf(P @ J_all.T, lower=1, clean=0)
+    Z, info2 = _trtrs(L, P @ W, lower=1)
+    if info or info2:
+        raise np.linalg.LinAlgError("J_aug M̃⁻¹ J_augᵀ is not positive definite")
+    Z[m_1:, 0] = 0.0
+    Z[m_2:, 1] = 0.0
+    Y, _ = _trtrs(L, Z, lower=1, trans=1)
+    R = W - J_all.T @ Y
+    return {k2: R[:, 0], k3: R[:, 1], "pose": R[:, 2]}, np.zeros(n)

@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass, field
 
 VARIANTS = ("int_over_com", "com_over_int", "hro")
-QP_BACKENDS = ("qpoases", "clarabel")
+QP_BACKENDS = ("qpoases", "clarabel", "daqp")
 FRICTION_MODELS = ("pyramid", "cone")
 COM_DAMPING_Z = ("paper", "damped")
 SOFT_TASKS = ("pose", "int", "com")
@@ -50,7 +50,9 @@ class ControllerParams:
     # 'paper': D_c,z = 0 as in Table II. 'damped': D_c,z from the damping ratio of the x axis
     # (DESIGN.md §6), D = 2 zeta sqrt(K m) with zeta = D_c,x / (2 sqrt(K_c,x m)).
     com_damping_z: str = "damped"
-    qp_backend: str = "qpoases"
+    # DAQP by measurement (benchmarks/2026-12-13-tick.md): same F_bal as qpOASES to ~1e-11, 3-4x faster
+    # per solve; "qpoases" is the paper's solver and stays available.
+    qp_backend: str = "daqp"
     friction: str = "pyramid"
     # Order in which the soft constraints give up their task wrench when the QP is infeasible
     # (Sec. II-E): first entry is relaxed first (lowest weight).

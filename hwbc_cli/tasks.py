@@ -17,15 +17,19 @@ def skew(w: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
 
 
+def _body_moment(R: np.ndarray, R_d: np.ndarray, L: np.ndarray) -> list[float]:
+    """m_b = 2 (η I − [ε]×) L ε, written out on floats (np.cross costs ~15 µs on 3-vectors)."""
+    x, y, z, eta = pin.Quaternion(R_d.T @ R).coeffs().tolist()  # of R_dᵀ R: coeffs (x, y, z, w)
+    if eta < 0.0:
+        x, y, z, eta = -x, -y, -z, -eta
+    l_x, l_y, l_z = L.tolist()
+    a, b, c = l_x * x, l_y * y, l_z * z  # L ε
+    return [2.0 * (eta * a - y * c + z * b), 2.0 * (eta * b - z * a + x * c), 2.0 * (eta * c - x * b + y * a)]
+
+
 def rotation_moment(R: np.ndarray, R_d: np.ndarray, L: np.ndarray) -> np.ndarray:
     """Gradient of V = 2 εᵀ L ε as a moment in W. R, R_d: (3,3); L: (3,) diagonal in the frame's axes."""
-    quat = pin.Quaternion(R_d.T @ R)  # coeffs (x, y, z, w)
-    c = quat.coeffs()
-    eta, eps = c[3], c[:3].copy()
-    if eta < 0.0:
-        eta, eps = -eta, -eps
-    m_b = 2.0 * (eta * (L * eps) - np.cross(eps, L * eps))
-    return R @ m_b
+    return R @ np.array(_body_moment(R, R_d, L))
 
 
 def cartesian_wrench(
@@ -43,9 +47,10 @@ def cartesian_wrench(
 
     twist = (ṗ, ω) in W axes (LOCAL_WORLD_ALIGNED).
     """
-    f = K * (p - p_d) + D * twist[:3]
-    m = rotation_moment(R, R_d, L) + R @ (B * (R.T @ twist[3:]))
-    return np.concatenate([f, m])
+    F = np.empty(6)
+    F[:3] = K * (p - p_d) + D * twist[:3]
+    F[3:] = R @ (np.array(_body_moment(R, R_d, L)) + B * (twist[3:] @ R))  # R (m_b + B Rᵀ ω)
+    return F
 
 
 def posture_torque(

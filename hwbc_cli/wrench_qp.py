@@ -25,9 +25,11 @@ import sys
 import time
 from contextlib import contextmanager, redirect_stdout
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import casadi as ca
 import clarabel
+import daqp
 import numpy as np
 import scipy.sparse as sp
 
@@ -40,6 +42,11 @@ ROWS_PER_CONTACT = {"pyramid": 9, "cone": 5}  # f_z >= f_min, [4 pyramid rows], 
 FEAS_TOL = 1e-6  # accepted violation of a normalized constraint row, relative to max(1, |z|_inf)
 _STAGES = ("hard", "soft", "fallback")
 FALLBACK_REG = 1e-2  # fallback step 1: regularization of F_bal (weight Q) and alpha (weight 1)
+# DAQP: the primal tolerance is absolute on the normalized rows; its default 1e-6 lets an inequality
+# be violated by that much before it is activated, which moved F_bal by ~1e-7 relative. Dual
+# tolerance stays at its default (1e-12).
+DAQP_SETTINGS = {"primal_tol": 1e-9}
+_DAQP_EQ = 5  # sense flag: equality (immutable + active)
 
 
 @dataclass(frozen=True, eq=False)
@@ -84,8 +91,11 @@ class WrenchProblem:
 
     def save(self, path: str | os.PathLike) -> None:
         """Write every field to an .npz file (task vectors as r_<name>)."""
-        fields = {k: np.asarray(getattr(self, k)) for k in self.__dataclass_fields__ if k != "r_tasks"}
-        np.savez(path, **fields, **{f"r_{k}": v for k, v in self.r_tasks.items()})
+        arrays: dict[str, Any] = {
+            k: np.asarray(getattr(self, k)) for k in self.__dataclass_fields__ if k != "r_tasks"
+        }
+        arrays.update({f"r_{k}": v for k, v in self.r_tasks.items()})
+        np.savez(path, **arrays)
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> WrenchProblem:
@@ -133,22 +143,62 @@ def _quiet_stdout():
             os.close(saved)
 
 
+class _CasadiBuffer:
+    """A casadi conic called through `Function.buffer()`: the arguments live in fixed numpy arrays in
+    casadi's column-major layout, which skips the per-call conversion of every numpy argument
+    (~50 µs each through the normal call, DESIGN.md §8). `A` is a (m, nx) view into argument "a"."""
+
+    def __init__(self, fn: ca.Function, nx: int, m: int) -> None:
+        self.fn = fn
+        with _quiet_stdout():  # each buffer has its own qpOASES instance, and its own banner
+            self._buf, self._eval = fn.buffer()
+        self.arg = {name: np.zeros(fn.sparsity_in(i).nnz()) for i, name in enumerate(fn.name_in())}
+        self.res = {name: np.zeros(fn.sparsity_out(i).nnz()) for i, name in enumerate(fn.name_out())}
+        buf: Any = self._buf  # casadi's stubs want a size argument that the binding rejects
+        for i, name in enumerate(fn.name_in()):
+            if self.arg[name].size:
+                buf.set_arg(i, self.arg[name].data)
+        for i, name in enumerate(fn.name_out()):
+            if self.res[name].size:
+                buf.set_res(i, self.res[name].data)
+        self.arg["h"][:] = np.eye(nx).ravel()  # the scaled cost is 1/2 |u|^2
+        self.A = self.arg["a"].reshape(nx, m).T
+        self.lb, self.ub, self.lbx, self.ubx = (self.arg[k] for k in ("lba", "uba", "lbx", "ubx"))
+
+    def solve(self) -> np.ndarray | None:
+        self._eval()
+        return self.res["x"].copy() if self._buf.stats()["success"] else None
+
+
+def _qpoases_conic(name: str, nx: int, m: int) -> ca.Function:
+    opts: dict[str, Any] = {"printLevel": "none", "error_on_fail": False, "hessian_type": "posdef"}
+    sparsity = {"h": ca.Sparsity.dense(nx, nx), "a": ca.Sparsity.dense(m, nx)}
+    with _quiet_stdout():
+        qp = ca.conic(name, "qpoases", sparsity, opts)
+        qp(h=np.eye(nx), g=np.zeros(nx), a=np.zeros((m, nx)), lba=-1.0, uba=1.0)  # banner, again
+    return qp
+
+
 def contact_rows(p: WrenchProblem, friction: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Linear rows of eq. (13)-(15) per contact in the sole frame: lb <= C F_bal <= ub."""
     k = ROWS_PER_CONTACT[friction]
+    mu_, f_min, x_min, x_max, y_min, y_max = (
+        np.broadcast_to(np.asarray(getattr(p, f), float), (p.n_contacts,))
+        for f in ("mu", "f_min", "x_min", "x_max", "y_min", "y_max")
+    )
     C = np.zeros((k * p.n_contacts, 6 * p.n_contacts))
     lb, ub = np.full(len(C), -np.inf), np.zeros(len(C))
     for i in range(p.n_contacts):
         r, c = k * i, 6 * i
-        mu, fx, fy, fz, mx, my = p.mu[i], c, c + 1, c + 2, c + 3, c + 4
-        C[r, fz], lb[r], ub[r] = 1.0, p.f_min[i], np.inf  # (13)
+        mu, fx, fy, fz, mx, my = mu_[i], c, c + 1, c + 2, c + 3, c + 4
+        C[r, fz], lb[r], ub[r] = 1.0, f_min[i], np.inf  # (13)
         pyramid = [{fx: 1, fz: -mu}, {fx: -1, fz: -mu}, {fy: 1, fz: -mu}, {fy: -1, fz: -mu}]  # (14)
         rows = [] if friction == "cone" else pyramid
         rows += [  # (15): x_min f_z <= -m_y <= x_max f_z, y_min f_z <= m_x <= y_max f_z
-            {my: -1, fz: -p.x_max[i]},
-            {my: 1, fz: p.x_min[i]},
-            {mx: 1, fz: -p.y_max[i]},
-            {mx: -1, fz: p.y_min[i]},
+            {my: -1, fz: -x_max[i]},
+            {my: 1, fz: x_min[i]},
+            {mx: 1, fz: -y_max[i]},
+            {mx: -1, fz: y_min[i]},
         ]
         for j, row in enumerate(rows, start=r + 1):
             for col, v in row.items():
@@ -174,7 +224,7 @@ class WrenchQP:
         base = defaults.soft_weight_base if soft_weight_base is None else soft_weight_base
         if backend not in QP_BACKENDS or friction not in FRICTION_MODELS:
             raise ValueError(f"backend must be one of {QP_BACKENDS}, friction one of {FRICTION_MODELS}")
-        if backend == "qpoases" and friction == "cone":
+        if backend != "clarabel" and friction == "cone":
             raise ValueError("friction='cone' (second-order cone) needs backend='clarabel'")
         if missing := [t for t in tasks if t not in soft_order]:
             raise ValueError(f"tasks {missing} are not in soft_order {soft_order}")
@@ -182,17 +232,14 @@ class WrenchQP:
         self.tasks = tuple(t for t in soft_order if t in tasks)  # column order of alpha
         self.w_soft = np.array([base * 100.0 ** soft_order.index(t) for t in self.tasks])
         self.sizes = {"hard": (0, 0), "soft": (len(self.tasks), 0), "fallback": (len(self.tasks), 6)}
-        self._qp: dict[str, ca.Function] = {}
+        self.n_rows = 6 + ROWS_PER_CONTACT[friction] * n_contacts + n_joints  # rows of A
+        self._buffers: dict[str, _CasadiBuffer] = {}
         if backend == "qpoases":
-            m = 6 + ROWS_PER_CONTACT[friction] * n_contacts + n_joints
-            opts = {"printLevel": "none", "error_on_fail": False, "hessian_type": "posdef"}
-            with _quiet_stdout():
-                for stage in _STAGES:
-                    nx = 6 * n_contacts + sum(self.sizes[stage])
-                    sparsity = {"h": ca.Sparsity.dense(nx, nx), "a": ca.Sparsity.dense(m, nx)}
-                    self._qp[stage] = qp = ca.conic(f"wrench_{stage}", "qpoases", sparsity, opts)
-                    qp(h=np.eye(nx), g=np.zeros(nx), a=np.zeros((m, nx)), lba=-1.0, uba=1.0)  # banner, again
-        else:
+            m = self.n_rows
+            for stage in _STAGES:
+                nx = 6 * n_contacts + sum(self.sizes[stage])
+                self._buffers[stage] = _CasadiBuffer(_qpoases_conic(f"wrench_{stage}", nx, m), nx, m)
+        elif backend == "clarabel":
             s = clarabel.DefaultSettings()
             s.verbose, s.presolve_enable = False, False
             # Tight on purpose: the soft stage carries weights up to 1e8 next to Q = 1e-3, and at 1e-10
@@ -227,10 +274,21 @@ class WrenchQP:
         A, Az_d = A / rn[:, None], (A @ z_d) / rn  # shift u = z - z_d: cost 1/2 |u|^2 is ~0 at the optimum,
         return A, lb / rn - Az_d, ub / rn - Az_d, lbz - z_d, ubz - z_d, z_d, D  # so gap tolerances bite
 
-    def _solve_qpoases(self, stage, A, lb, ub, lbz, ubz, z_d) -> np.ndarray | None:
-        qp = self._qp[stage]
-        out = qp(h=np.eye(len(z_d)), g=np.zeros(len(z_d)), a=A, lba=lb, uba=ub, lbx=lbz, ubx=ubz)
-        return np.asarray(out["x"]).ravel() if qp.stats()["success"] else None
+    def _solve_qpoases(self, stage, A, lb, ub, lbz, ubz) -> np.ndarray | None:
+        b = self._buffers[stage]
+        b.A[:] = A
+        b.lb[:], b.ub[:], b.lbx[:], b.ubx[:] = lb, ub, lbz, ubz
+        return b.solve()
+
+    def _solve_daqp(self, A, lb, ub, lbz, ubz) -> np.ndarray | None:
+        nx = A.shape[1]
+        sense = np.zeros(nx + len(lb), dtype=np.int32)
+        sense[nx:][lb == ub] = _DAQP_EQ
+        bu, bl = np.concatenate([ubz, ub]), np.concatenate([lbz, lb])
+        x, _, flag, _ = daqp.solve(
+            np.eye(nx), np.zeros(nx), np.ascontiguousarray(A), bu, bl, sense, **DAQP_SETTINGS
+        )
+        return np.asarray(x) if flag == 1 else None
 
     def _solve_clarabel(self, p, A, lb, ub, lbz, ubz, z_d, D) -> np.ndarray | None:
         nx, eq = len(z_d), np.flatnonzero(lb == ub)
@@ -291,7 +349,9 @@ class WrenchQP:
         """One stage: x = (F_bal, alpha, s) if the backend succeeded and the result passes our own check."""
         A, lb, ub, lbz, ubz, z_d, D = self._assemble(p, stage)
         if self.backend == "qpoases":
-            z = self._solve_qpoases(stage, A, lb, ub, lbz, ubz, z_d)
+            z = self._solve_qpoases(stage, A, lb, ub, lbz, ubz)
+        elif self.backend == "daqp":
+            z = self._solve_daqp(A, lb, ub, lbz, ubz)
         else:
             z = self._solve_clarabel(p, A, lb, ub, lbz, ubz, z_d, D)
         return (z + z_d) / D if self._feasible(p, z, A, lb, ub, lbz, ubz, z_d, D) else None
@@ -320,6 +380,108 @@ class WrenchQP:
             backend=self.backend,
             eq11_residual=Xi_F[:6] - p.g_u,
         )
+
+
+class FixedWrenchQP:
+    """The per-tick wrench QP of a controller: the constants of eq. (12)-(16) (tau_max, F_bal^d, Q,
+    contact parameters) are fixed at construction, so the hard stage keeps its matrices and its
+    solver workspace and only the rows of G and the bounds are rewritten each tick (DAQP also warm
+    starts from the previous active set). It is the same scaled QP as `WrenchQP._assemble(p, "hard")`
+    with the rows reordered (G rows first, then the constant contact rows). When the hard stage is
+    infeasible the full `WrenchProblem` is built and `WrenchQP.solve` runs every stage from scratch.
+
+    Timing of the last call: `t_build`, `t_solve` (s).
+    """
+
+    def __init__(self, qp: WrenchQP, **constants: Any) -> None:
+        """constants: the WrenchProblem fields other than G, r_tasks, g_u."""
+        psi, n = qp.psi, qp.n
+        self.qp, self.constants = qp, constants
+        dummy = WrenchProblem(
+            G=np.zeros((6 + n, 6 * psi)), r_tasks={t: np.zeros(6 + n) for t in qp.tasks}, g_u=np.zeros(6), **constants
+        )  # fmt: skip
+        self.F_des = np.asarray(constants["F_des"], float)
+        self.tau_max = np.asarray(constants["tau_max"], float)
+        self.D = np.sqrt(np.asarray(constants["Q_diag"], float))
+        self.z_d = self.D * self.F_des
+        C, lbC, ubC = contact_rows(dummy, qp.friction)
+        C = C / self.D
+        rnC = np.abs(C).max(axis=1)
+        rnC[rnC == 0] = 1.0
+        C, Cz_d = C / rnC[:, None], (C @ self.z_d) / rnC
+        nG, m, nx = 6 + n, 6 + n + len(C), 6 * psi
+        self.nG = nG
+        self.lo_off = np.concatenate([np.zeros(6), -self.tau_max])  # eq. (11) rows, then eq. (16)
+        self.hi_off = np.concatenate([np.zeros(6), self.tau_max])
+        if qp.backend == "qpoases":
+            self._buf = _CasadiBuffer(_qpoases_conic("wrench_tick", nx, m), nx, m)
+            self.A, self.lb, self.ub = self._buf.A, self._buf.lb, self._buf.ub
+            self._buf.lbx[:], self._buf.ubx[:] = -np.inf, np.inf
+        else:
+            self.A, self.lb, self.ub = np.zeros((m, nx)), np.zeros(m), np.zeros(m)
+        self.A[nG:], self.lb[nG:], self.ub[nG:] = C, lbC / rnC - Cz_d, ubC / rnC - Cz_d
+        self._dummy = dummy  # the constants as a problem (clarabel's cone rows read mu from it)
+        self._daqp: daqp.Model | None = None
+        self._sense = np.zeros(m, dtype=np.int32)
+        self._sense[:6] = _DAQP_EQ
+        self.t_build = self.t_solve = 0.0
+
+    def _solve_hard(self) -> np.ndarray | None:
+        if self.qp.backend == "qpoases":
+            return self._buf.solve()
+        if self.qp.backend == "daqp":
+            if self._daqp is None:
+                self._daqp = daqp.Model()
+                nx = self.A.shape[1]
+                self._daqp.setup(np.eye(nx), np.zeros(nx), self.A, self.ub, self.lb, self._sense.copy())
+                self._daqp.settings = DAQP_SETTINGS
+            else:  # keeps the previous active set: the warm start
+                self._daqp.update(A=self.A, bupper=self.ub, blower=self.lb)
+            x, _, flag, _ = self._daqp.solve()
+            if flag != 1:
+                self._daqp = None  # start the next tick cold
+                return None
+            return np.asarray(x)
+        inf = np.full(self.A.shape[1], np.inf)
+        return self.qp._solve_clarabel(self._dummy, self.A, self.lb, self.ub, -inf, inf, self.z_d, self.D)
+
+    def solve(self, G: np.ndarray, r_tasks: dict[str, np.ndarray], g_u: np.ndarray) -> WrenchSolution:
+        """As `WrenchQP.solve(WrenchProblem(G, r_tasks, g_u, **constants))`. G: (6+n, 6 psi)."""
+        t0 = time.perf_counter()
+        r = iter(r_tasks.values())
+        r_sum = next(r).copy()
+        for r_k in r:
+            r_sum += r_k
+        A_G = G / self.D
+        rn = np.abs(A_G).max(axis=1)
+        rn[rn == 0] = 1.0
+        nG = self.nG
+        A = self.A
+        np.divide(A_G, rn[:, None], out=A[:nG])
+        Az_d = A[:nG] @ self.z_d
+        c = -r_sum  # bounds of eq. (11) and (16) before scaling: g_u - r_u, ±tau_max - r_l
+        c[:6] += g_u
+        np.subtract((c + self.lo_off) / rn, Az_d, out=self.lb[:nG])
+        np.subtract((c + self.hi_off) / rn, Az_d, out=self.ub[:nG])
+        t1 = time.perf_counter()
+        z = self._solve_hard()
+        t2 = time.perf_counter()
+        self.t_build, self.t_solve = t1 - t0, t2 - t1
+        if z is not None:
+            Az = A @ z
+            viol = np.maximum(self.lb - Az, Az - self.ub).max()  # NaN (non-finite z) fails the test
+            if viol <= FEAS_TOL * max(1.0, np.abs(z + self.z_d).max()):
+                F_bal = (z + self.z_d) / self.D
+                Xi_F = G @ F_bal + r_sum
+                return WrenchSolution(
+                    F_bal=F_bal, tau=-Xi_F[6:], status="optimal", relaxed=(),
+                    alpha=dict.fromkeys(self.qp.tasks, 1.0), solve_time_s=t2 - t0,
+                    backend=self.qp.backend, eq11_residual=Xi_F[:6] - g_u,
+                )  # fmt: skip
+        p = WrenchProblem(G=G, r_tasks=dict(r_tasks), g_u=np.array(g_u, float), **self.constants)
+        sol = self.qp.solve(p)
+        self.t_solve = time.perf_counter() - t1
+        return sol
 
 
 _CACHE: dict[tuple, WrenchQP] = {}

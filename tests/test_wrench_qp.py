@@ -10,6 +10,8 @@ MASS, G0, N_JOINTS = 76.4, 9.81, 25
 FEAS_TOL = 1e-6  # constraint violation relative to max(1, |F_bal|_inf)
 AGREE_TOL = 1e-6  # relative difference of F_bal between backends
 SEEDS = range(12)
+OTHER_BACKENDS = ("clarabel", "daqp")  # compared with qpOASES, the paper's solver
+BACKENDS = ("qpoases", *OTHER_BACKENDS)
 Q_DIAG = np.tile([1e-3, 1e-3, 1e-3, 1.0, 1.0, 1.0], 2)
 
 
@@ -60,18 +62,20 @@ def assert_feasible(p, sol, friction="pyramid", eq11=True):
     assert np.all(p.y_min * fz - tol <= mx) and np.all(mx <= p.y_max * fz + tol)
 
 
+@pytest.mark.parametrize("other", OTHER_BACKENDS)
 @pytest.mark.parametrize("seed", SEEDS)
-def test_backends_agree_and_satisfy_constraints(seed):
+def test_backends_agree_and_satisfy_constraints(seed, other):
     p = make_problem(seed)
-    a, b = solve(p, "qpoases"), solve(p, "clarabel")
+    a, b = solve(p, "qpoases"), solve(p, other)
     for sol in (a, b):
         assert sol.status == "optimal"
         assert_feasible(p, sol)
     assert np.abs(a.F_bal - b.F_bal).max() <= AGREE_TOL * np.abs(a.F_bal).max()
 
 
+@pytest.mark.parametrize("other", OTHER_BACKENDS)
 @pytest.mark.parametrize("push", [(-60.0, 0, 0, -20.0, 15.0, 0), (-150.0, 0, 0, 0, 0, 0)])
-def test_backends_agree_with_active_constraints(push):
+def test_backends_agree_with_active_constraints(push, other):
     """A lateral push and a tilting moment activate friction/CoP rows (the larger push needs relief)."""
     statuses = set()
     for seed in SEEDS:
@@ -79,7 +83,7 @@ def test_backends_agree_with_active_constraints(push):
         r = dict(p.r_tasks)
         r["com"] = r["com"] + np.r_[push, np.zeros(N_JOINTS)]
         p = replace(p, r_tasks=r)
-        a, b = solve(p, "qpoases"), solve(p, "clarabel")
+        a, b = solve(p, "qpoases"), solve(p, other)
         assert a.status == b.status
         statuses.add(a.status)
         assert_feasible(p, a)
@@ -94,7 +98,7 @@ def test_inactive_inequalities_give_equality_constrained_least_squares():
     F = p.F_des - Qi * (G_u.T @ np.linalg.solve((G_u * Qi) @ G_u.T, G_u @ p.F_des - b))
     fz = F.reshape(-1, 6)[:, 2]
     assert np.all(fz > p.f_min + 10)  # the analytic solution is strictly inside
-    for backend in ("qpoases", "clarabel"):
+    for backend in BACKENDS:
         sol = solve(p, backend)
         assert sol.status == "optimal"
         np.testing.assert_allclose(sol.F_bal, F, rtol=0, atol=1e-8 * np.abs(F).max())
@@ -127,12 +131,13 @@ def test_cone_differs_from_pyramid_where_the_corner_is_active():
     assert np.abs(cone.F_bal - pyr.F_bal).max() > 1.0  # ... so the cone solution is a different one
 
 
-def test_cone_requires_clarabel():
+@pytest.mark.parametrize("backend", ["qpoases", "daqp"])
+def test_cone_requires_clarabel(backend):
     with pytest.raises(ValueError, match="clarabel"):
-        WrenchQP(2, N_JOINTS, ("com",), backend="qpoases", friction="cone")
+        WrenchQP(2, N_JOINTS, ("com",), backend=backend, friction="cone")
 
 
-@pytest.mark.parametrize("backend", ["qpoases", "clarabel"])
+@pytest.mark.parametrize("backend", BACKENDS)
 def test_moment_outside_the_support_relaxes_the_com_task(backend):
     p = make_problem(1)
     r = dict(p.r_tasks)
@@ -144,7 +149,7 @@ def test_moment_outside_the_support_relaxes_the_com_task(backend):
     assert_feasible(p, sol)
 
 
-@pytest.mark.parametrize("backend", ["qpoases", "clarabel"])
+@pytest.mark.parametrize("backend", BACKENDS)
 def test_tight_torque_limits_relax_the_task_that_loads_them(backend):
     p = make_problem(2, r_scale=0.0)
     r = dict(p.r_tasks)
@@ -169,7 +174,7 @@ def roll_limit(p):
 
 
 @pytest.mark.parametrize("order", [("pose", "int", "com"), ("com", "int", "pose")])
-@pytest.mark.parametrize("backend", ["qpoases", "clarabel"])
+@pytest.mark.parametrize("backend", BACKENDS)
 def test_soft_order_decides_which_task_gives_way(order, backend):
     p = make_problem(4, r_scale=0.0, tau_max=1e4)
     s, e = roll_limit(p)
@@ -186,7 +191,7 @@ def test_soft_order_decides_which_task_gives_way(order, backend):
     assert_feasible(p, sol)
 
 
-@pytest.mark.parametrize("backend", ["qpoases", "clarabel"])
+@pytest.mark.parametrize("backend", BACKENDS)
 def test_torque_limits_too_tight_for_gravity_use_the_eq11_fallback(backend):
     p = make_problem(5, r_scale=0.0)
     F_min = np.tile([0, 0, 50.0, 0, 0, 0], 2)
@@ -197,7 +202,7 @@ def test_torque_limits_too_tight_for_gravity_use_the_eq11_fallback(backend):
     assert_feasible(p, sol, eq11=False)
 
 
-@pytest.mark.parametrize("backend", ["qpoases", "clarabel"])
+@pytest.mark.parametrize("backend", BACKENDS)
 def test_impossible_problem_raises_qperror_that_saves(backend, tmp_path):
     p = replace(make_problem(6), tau_max=np.full(N_JOINTS, 1.0))  # 50 N per foot already exceeds 1 Nm
     with pytest.raises(QPError) as info:

@@ -1,0 +1,160 @@
+"""Speed benchmark (issue "Speed"): the controller tick per part and the closed loop's real-time factor.
+
+Each variant runs one closed-loop simulation (controller + MuJoCo plant at 1 kHz) through the
+phases in order: "stand" holds the captured references, "com_step" then raises the CoM reference
+by COM_STEP (the step of scenarios/com_step.yaml). Every phase is `ticks` ticks, after WARMUP ticks
+that are not counted. Per part the median and the 99th percentile are reported in µs:
+
+    pinocchio   the pinocchio calls (kinematics, Jacobians, CoM, M, M⁻¹, g)
+    com_coords  T, T⁻¹, M̃⁻¹, g̃, J̃ (eq. 9)
+    tasks       F_int, F_c, τ_pose
+    hierarchy   projected task columns (eq. 3, 10, 21) and G
+    qp_build    the hard stage's rows and bounds
+    qp_solve    the solver (and, if the hard stage fails, every later stage)
+    tick        state in → τ out, everything above included
+    loop        tick + plant step + state conversion + fall check
+
+The real-time factor is simulated time / wall time of the loop. Absolute times drift between runs
+on a shared machine: compare variants or code versions within one run.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from .controller import Controller
+from .params import VARIANTS, ControllerParams
+from .robot import Robot, load_robot
+from .sim import Plant
+
+PHASES = ("stand", "com_step")
+PARTS = ("pinocchio", "com_coords", "tasks", "hierarchy", "qp_build", "qp_solve", "tick", "loop")
+COM_STEP = np.array([0.0, 0.0, 0.05])  # m, world frame: scenarios/com_step.yaml
+WARMUP = 200
+DT = 1e-3
+
+
+def machine() -> dict[str, Any]:
+    """nproc, CPU model and the BLAS thread setting, for the record."""
+    model = platform.processor() or "unknown"
+    try:
+        with open("/proc/cpuinfo") as f:
+            model = next(line.split(":", 1)[1].strip() for line in f if line.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    return {
+        "nproc": os.cpu_count(),
+        "cpu": model,
+        "python": platform.python_version(),
+        "OPENBLAS_NUM_THREADS": os.environ.get("OPENBLAS_NUM_THREADS"),
+    }
+
+
+def _stats(x_s: Sequence[float]) -> dict[str, float]:
+    us = np.asarray(x_s) * 1e6
+    return {"median": float(np.median(us)), "p99": float(np.percentile(us, 99)), "max": float(us.max())}
+
+
+def run_bench(
+    variants: Sequence[str] = VARIANTS,
+    ticks: int = 5000,
+    phases: Sequence[str] = PHASES,
+    robot: Robot | str = "toro",
+    params: ControllerParams | None = None,
+    controller: Callable[..., Any] = Controller,
+) -> dict[str, Any]:
+    """Per variant and phase: median/p99/max in µs of each part (PARTS) and the real-time factor.
+
+    controller: the class to time (same constructor and tick as Controller), e.g. an older version
+    to compare with in the same process. Parts it does not report are left out.
+    """
+    if unknown := [p for p in phases if p not in PHASES]:
+        raise ValueError(f"unknown phases {unknown} (valid: {', '.join(PHASES)})")
+    rob = load_robot(robot) if isinstance(robot, str) else robot
+    params = params or ControllerParams()
+    out: dict[str, Any] = {
+        "machine": machine(),
+        "robot": rob.name,
+        "qp_backend": params.qp_backend,
+        "ticks": ticks,
+        "phases": list(phases),
+        "variants": {},
+    }
+    for variant in variants:
+        ctrl = controller(rob, variant, params)
+        plant = Plant(rob, control_dt=DT)
+        qpos, qvel = rob.standing_mj_state()
+        plant.reset(qpos, qvel)
+        q, v = rob.state_map.to_pin(qpos, qvel)
+        base = ctrl.capture_reference(q)
+        res_v: dict[str, Any] = {}
+        falls = ""
+        for phase in phases:
+            ref = base if phase == "stand" else replace(base, x_c=base.x_c + COM_STEP)
+            parts: dict[str, list[float]] = {}
+            statuses: dict[str, int] = {}
+            n_run = ticks + (WARMUP if phase == phases[0] else 0)
+            t_loop0 = 0.0
+            for k in range(n_run):
+                if k == n_run - ticks:
+                    t_loop0 = time.perf_counter()
+                t0 = time.perf_counter()
+                res = ctrl.tick(q, v, ref)
+                plant.step(res.tau)
+                qpos, qvel = plant.state()
+                q, v = rob.state_map.to_pin(qpos, qvel)
+                why = plant.fall_reason()
+                t1 = time.perf_counter()
+                if k < n_run - ticks:
+                    continue
+                for name, dt in res.timing.items():
+                    parts.setdefault(name, []).append(dt)
+                parts.setdefault("loop", []).append(t1 - t0)
+                statuses[res.qp_status] = statuses.get(res.qp_status, 0) + 1
+                if why and not falls:
+                    falls = f"{phase}: {why} at tick {k}"
+            wall = time.perf_counter() - t_loop0
+            res_v[phase] = {
+                "parts": {p: _stats(parts[p]) for p in PARTS if p in parts},
+                "real_time_factor": ticks * DT / wall,
+                "qp_status": statuses,
+            }
+        all_wall = sum(ticks * DT / res_v[p]["real_time_factor"] for p in phases)
+        res_v["real_time_factor"] = len(phases) * ticks * DT / all_wall
+        res_v["fell"] = falls
+        out["variants"][variant] = res_v
+    return out
+
+
+def format_table(result: dict[str, Any]) -> str:
+    """Markdown table: one row per variant and phase, median / p99 in µs per part, and the RTF."""
+    m = result["machine"]
+    head = (
+        f"robot {result['robot']}, backend {result['qp_backend']}, {result['ticks']} ticks per phase; "
+        f"{m['nproc']} × {m['cpu']}\n\n"
+    )
+    first = next(iter(result["variants"].values()))
+    parts = [p for p in PARTS if p in first[result["phases"][0]]["parts"]]
+    lines = [
+        "| variant | phase | " + " | ".join(parts) + " | RTF |",
+        "|---|---|" + "---:|" * (len(parts) + 1),
+    ]
+    for variant, rv in result["variants"].items():
+        for phase in result["phases"]:
+            ph = rv[phase]
+            cells = [f"{ph['parts'][p]['median']:.0f} / {ph['parts'][p]['p99']:.0f}" for p in parts]
+            lines.append(
+                f"| {variant} | {phase} | " + " | ".join(cells) + f" | {ph['real_time_factor']:.1f} |"
+            )
+    notes = [f"{v}: {rv['fell']}" for v, rv in result["variants"].items() if rv["fell"]]
+    tail = "\n\ncells: median / p99 in µs; RTF = simulated time / wall time of the loop"
+    if notes:
+        tail += "\nfell: " + "; ".join(notes)
+    return head + "\n".join(lines) + tail + "\n"
