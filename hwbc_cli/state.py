@@ -8,7 +8,7 @@ and joints locked on the controller side (the neck) are simply left out.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -41,6 +41,8 @@ class StateMap:
     dof_idx: np.ndarray
     act_idx: np.ndarray
     joint_names: tuple[str, ...]
+    _q_take: np.ndarray = field(init=False, repr=False, compare=False)
+    _v_take: np.ndarray = field(init=False, repr=False, compare=False)
 
     @classmethod
     def build(cls, pin_model: pin.Model, mj_model: mujoco.MjModel) -> StateMap:
@@ -70,6 +72,12 @@ class StateMap:
             joint_names=names,
         )
 
+    def __post_init__(self) -> None:
+        a = self.free_qpos
+        take_q = np.concatenate([np.arange(a, a + 3), [a + 4, a + 5, a + 6, a + 3], self.qpos_idx])
+        object.__setattr__(self, "_q_take", take_q.astype(int))
+        object.__setattr__(self, "_v_take", self.mj_dofs)
+
     @property
     def mj_dofs(self) -> np.ndarray:
         """MuJoCo qvel addresses of pinocchio's v, in pinocchio's order (base first)."""
@@ -89,11 +97,12 @@ class StateMap:
 
     def to_pin(self, qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """MuJoCo (qpos, qvel) → pinocchio (q, v)."""
-        a, d = self.free_qpos, self.free_dof
-        quat = qpos[a + 3 : a + 7] / np.linalg.norm(qpos[a + 3 : a + 7])
-        q = np.concatenate([qpos[a : a + 3], quat_wxyz_to_xyzw(quat), qpos[self.qpos_idx]])
+        d = self.free_dof
+        q = qpos[self._q_take]  # (p, quat xyzw, joints) in one gather
+        q[3:7] /= np.linalg.norm(q[3:7])
+        v = qvel[self._v_take]
         R = self.base_rotation(qpos)
-        v = np.concatenate([R.T @ qvel[d : d + 3], qvel[d + 3 : d + 6], qvel[self.dof_idx]])
+        v[:3] = R.T @ qvel[d : d + 3]
         return q, v
 
     def to_mj(self, q: np.ndarray, v: np.ndarray, qpos: np.ndarray, qvel: np.ndarray) -> None:
