@@ -5,12 +5,17 @@ Exit codes: 0 all runs ok; 1 a run fell or failed; 2 bad input (nothing written)
 
 from __future__ import annotations
 
+import logging
+import os
+import signal
 from pathlib import Path
 from typing import Annotated
 
 import typer
 from rich.console import Console
 from rich.table import Table
+from rich.text import Text
+from rich.traceback import Traceback
 
 from .errors import HwbcError
 
@@ -19,16 +24,48 @@ console = Console()
 err_console = Console(stderr=True)
 
 
+def _sigterm_as_interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt("SIGTERM")  # the runner records the run as interrupted and flushes its data
+
+
 @app.callback()
 def _root() -> None:
     """hwbc: reproduce Henze, Dietrich & Ott (RA-L 2016) in MuJoCo."""
 
 
+def _say(level: str, msg: str) -> None:
+    """One unwrapped line on stderr; the message is shown literally (no rich markup in it)."""
+    style = {"error": "bold red", "warning": "yellow"}.get(level, "bold")
+    err_console.print(Text.assemble((f"{level}: ", style), str(msg)), soft_wrap=True, highlight=False)
+
+
 def _bad_input(exc: Exception, debug: bool) -> typer.Exit:
-    if debug:
-        err_console.print_exception()
-    err_console.print(f"[bold red]error:[/] {exc}", markup=True, highlight=False)
+    """The one message for bad input (the traceback only with --debug); exit code 2."""
+    if debug and exc.__traceback__ is not None:
+        err_console.print(Traceback.from_exception(type(exc), exc, exc.__traceback__))
+    _say("error", str(exc))
     return typer.Exit(code=2)
+
+
+class _StderrHandler(logging.Handler):
+    """Library log records (warnings and errors; everything with --debug) as `level: message` lines."""
+
+    def __init__(self, debug: bool) -> None:
+        super().__init__(logging.DEBUG if debug else logging.WARNING)
+        self.debug = debug
+
+    def emit(self, record: logging.LogRecord) -> None:
+        msg = record.getMessage()
+        if self.debug and record.exc_info:
+            msg += "\n" + logging.Formatter().formatException(record.exc_info)
+        _say(record.levelname.lower(), msg)
+
+
+def _logging(debug: bool) -> None:
+    root = logging.getLogger("hwbc_cli")
+    root.handlers = [_StderrHandler(debug)]
+    root.setLevel(logging.DEBUG if debug else logging.WARNING)
+    root.propagate = False
 
 
 @app.command("list")
@@ -37,6 +74,7 @@ def list_robots(
     debug: Annotated[bool, typer.Option(help="show tracebacks")] = False,
 ) -> None:
     """List the robots with their actuated joints, mass and height."""
+    _logging(debug)
     from .robot import available_robots, load_robot, robots_dir, straight_height
 
     root = robots or robots_dir()
@@ -72,6 +110,7 @@ def validate(
     debug: Annotated[bool, typer.Option(help="show tracebacks")] = False,
 ) -> None:
     """Check scenario files against the schema without running them."""
+    _logging(debug)
     for s in _load(scenarios, debug):
         console.print(f"{s.path}: ok ({s.name}, {s.robot}, {', '.join(s.variants)}, {s.duration:g} s)")
 
@@ -89,18 +128,36 @@ def run(
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     from .hierarchy import get_variant
-    from .robot import available_robots
+    from .robot import available_robots, robots_dir
     from .runner import run_batch
+    from .scenario import check_robot
 
+    _logging(debug)
     loaded = _load(scenarios, debug)
-    try:
-        for v in variant or []:
+    variant = list(dict.fromkeys(variant or []))  # a variant given twice runs once
+    try:  # every check before anything is written: bad input leaves no folder behind
+        for v in variant:
             get_variant(v)
-        if robot is not None and robot not in available_robots():
-            raise HwbcError(f"--robot: unknown robot '{robot}' (robots: {', '.join(available_robots())})")
+        for s in loaded:
+            missing = [v for v in variant if v not in s.variants]
+            if missing:
+                raise HwbcError(
+                    f"{s.path}: --variant {', '.join(missing)}: the scenario lists only {', '.join(s.variants)} "
+                    "(add it to the scenario's `variants` to run it)"
+                )
+        if robot is not None:
+            known = available_robots()
+            if robot not in known:
+                raise HwbcError(
+                    f"--robot: unknown robot '{robot}' (robots in {robots_dir()}: {', '.join(known) or 'none'})"
+                )
+            for s in loaded:
+                check_robot(s, robot, robots_dir())
+        _check_out(out)
     except HwbcError as exc:
         raise _bad_input(exc, debug) from None
     pairs = [(s, v) for s in loaded for v in (variant or s.variants)]
+    signal.signal(signal.SIGTERM, _sigterm_as_interrupt)
     columns = (TextColumn("{task.description:<32}"), BarColumn(), TextColumn("{task.percentage:>5.1f}%"),
                TimeElapsedColumn())  # fmt: skip
     with Progress(*columns, console=err_console, transient=False) as bar:
@@ -111,10 +168,49 @@ def run(
         table.add_column(col)
     for r in records:
         color = "green" if r.status == "ok" else "red"
-        table.add_row(r.scenario, r.variant, f"[{color}]{r.status}[/]", r.reason, str(r.folder))
+        table.add_row(r.scenario, r.variant, Text(r.status, style=color), Text(r.reason), str(r.folder))
     console.print(table)
-    if any(r.status != "ok" for r in records):
+    _stale_notes(loaded, records, out)
+    if len(records) < len(pairs):
+        _say("warning", f"interrupted: {len(pairs) - len(records)} of {len(pairs)} runs were not started")
+    if any(r.status != "ok" for r in records) or len(records) < len(pairs):
         raise typer.Exit(code=1)
+
+
+def _check_out(out: Path) -> None:
+    """The results folder can be created or written to (without creating it)."""
+    if out.exists() and not out.is_dir():
+        raise HwbcError(f"--out: {out} exists and is not a folder")
+    existing = out
+    while not existing.exists():
+        existing = existing.parent
+    if not existing.is_dir():
+        raise HwbcError(f"--out: {existing} is not a folder, so {out} cannot be created")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise HwbcError(f"--out: {existing} is not writable")
+
+
+def _stale_notes(loaded, records, out: Path) -> None:  # type: ignore[no-untyped-def]
+    """Say which variant results in each summary.csv did not come from this invocation (folders of
+    another configuration are left out, with a warning, by finish_scenario): a rerun never mixes
+    old and new results silently."""
+    from .runner import git_revision, summary_sources
+
+    ran = {(r.scenario, r.variant) for r in records}
+    rev = None
+    for s in loaded:
+        included, _ = summary_sources(s, out)
+        for v, info in included.items():
+            if (s.name, v) in ran:
+                continue
+            rev = rev or git_revision()
+            other = info.get("git_revision")
+            what = f"git {other}" + (" — another code revision than now" if other != rev else "")
+            _say(
+                "warning",
+                f"{out / s.name / 'summary.csv'} includes {v} from an earlier run "
+                f"({info.get('started', '?')}, status {info.get('status', '?')}, {what})",
+            )
 
 
 @app.command()
@@ -127,12 +223,19 @@ def compare(
     from .compare import compare as build
     from .compare import to_markdown
 
+    _logging(debug)
     if format not in ("table", "md", "csv"):
         raise _bad_input(HwbcError(f"--format: '{format}' is not one of table, md, csv"), debug)
     try:
+        if not folder.is_dir():
+            raise HwbcError(f"{folder}: no such folder (run `hwbc run --out {folder}` first)")
         metrics, claims, _ = build(folder)
     except HwbcError as exc:
         raise _bad_input(exc, debug) from None
+    except (OSError, ValueError, KeyError) as exc:  # a damaged summary.csv or run.json
+        raise _bad_input(
+            HwbcError(f"{folder}: cannot read the results: {type(exc).__name__}: {exc}"), debug
+        ) from exc
     if format == "csv":
         typer.echo(metrics.to_csv(index=False), nl=False)
         typer.echo(claims.to_csv(index=False), nl=False)
@@ -154,5 +257,5 @@ def main() -> None:
     try:
         app()
     except HwbcError as exc:  # last resort: library errors are bad input unless handled above
-        err_console.print(f"[bold red]error:[/] {exc}", highlight=False)
+        _say("error", str(exc))
         raise SystemExit(2) from None

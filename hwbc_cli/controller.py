@@ -19,7 +19,7 @@ from .hierarchy import get_variant, task_columns
 from .params import ControllerParams, com_damping
 from .robot import Robot
 from .tasks import cartesian_wrench, posture_torque
-from .wrench_qp import FixedWrenchQP, WrenchQP, WrenchQPError
+from .wrench_qp import FixedWrenchQP, WrenchQP, WrenchQPError, WrenchSolution
 
 log = logging.getLogger(__name__)
 
@@ -78,6 +78,8 @@ class Controller:
         m_total = pin.computeTotalMass(robot.model)
         self.g_u = np.concatenate([-m_total * robot.model.gravity.linear, np.zeros(3)])
         self._last_tau = np.zeros(n)
+        self._last_F_bal = self.F_des.copy()
+        self._failures = 0
         # dynamics.compute stacks the J̃_k in robot.frame_ids order; feet then hands lets the
         # controller slice J_bal and J_int out of that stack instead of stacking again.
         order = tuple(robot.frame_ids)
@@ -117,29 +119,43 @@ class Controller:
             J_int = np.vstack([d.J_t[h] for h in self.hands])
         J = {"int": J_int, "com": self.J_c, "pose": self.J_pose}
         F = {"int": F_int, "com": F_c, "pose": tau_pose}
-        r, tau_after = task_columns(self.variant, J_bal, J, F, d.M_t_inv)
-        # G = J_balᵀ diag(R_f, R_f, ...) for wrenches given in the sole frames (DESIGN.md §4):
-        # each 3-row block of J_bal (linear, angular per foot) rotated into its sole frame.
-        R_t = np.array([d.R[f].T for f in self.feet for _ in (0, 1)])  # (2ψ, 3, 3)
-        G = (R_t @ J_bal.reshape(2 * len(self.feet), 3, -1)).reshape(nF, -1).T
-        t3 = time.perf_counter()
+        sol: WrenchSolution | None = None
+        tau_after = np.zeros(len(self._last_tau))
+        t3 = t2
         try:
-            sol = self.tick_qp.solve(G, r, self.g_u)
+            r, tau_after = task_columns(self.variant, J_bal, J, F, d.M_t_inv)
+            # G = J_balᵀ diag(R_f, R_f, ...) for wrenches given in the sole frames (DESIGN.md §4):
+            # each 3-row block of J_bal (linear, angular per foot) rotated into its sole frame.
+            R_t = np.array([d.R[f].T for f in self.feet for _ in (0, 1)])  # (2ψ, 3, 3)
+            G = (R_t @ J_bal.reshape(2 * len(self.feet), 3, -1)).reshape(nF, -1).T
+            t3 = time.perf_counter()
+            if np.isfinite(G).all() and all(np.isfinite(x).all() for x in r.values()):
+                sol = self.tick_qp.solve(G, r, self.g_u)
+            else:
+                self._complain("non-finite QP data (state or model)")
         except WrenchQPError as exc:
-            log.error("%s; using its clipped fallback", exc)
+            self._complain(f"{exc}; using its clipped fallback")
             sol = exc.fallback
+        except (np.linalg.LinAlgError, RuntimeError, ValueError) as exc:  # singular Λ, solver abort
+            self._complain(f"wrench QP could not be solved ({type(exc).__name__}: {exc})")
         t4 = time.perf_counter()
-        tau = sol.tau + tau_after
-        status = sol.status
-        if not np.isfinite(tau).all():
-            log.error("non-finite torque; holding the previous one")
-            tau, status = self._last_tau.copy(), "failed"
+        if sol is not None and np.isfinite(sol.tau).all() and np.isfinite(tau_after).all():
+            tau, F_bal, status, relaxed = sol.tau + tau_after, sol.F_bal, sol.status, sol.relaxed
+        else:
+            if sol is not None:
+                self._complain("non-finite torque")
+            tau, F_bal, status, relaxed = self._last_tau.copy(), self._last_F_bal, "failed", ()
+        self._last_F_bal = F_bal
         self._last_tau = tau
         t5 = time.perf_counter()
         timing.update(
             dynamics=t1 - t0, tasks=t2 - t1, hierarchy=t3 - t2, qp_build=self.tick_qp.t_build,
             qp_solve=self.tick_qp.t_solve, qp=t4 - t3, tick=t5 - t0,
         )  # fmt: skip
-        return TickResult(
-            tau=tau, F_bal=sol.F_bal, qp_status=status, relaxed=sol.relaxed, dyn=d, timing=timing
-        )
+        return TickResult(tau=tau, F_bal=F_bal, qp_status=status, relaxed=relaxed, dyn=d, timing=timing)
+
+    def _complain(self, msg: str) -> None:
+        """Log a failed tick: the first one, then every 1000th (a bad run must not flood the log)."""
+        self._failures += 1
+        if self._failures == 1 or self._failures % 1000 == 0:
+            log.error("%s; holding the previous torque (failed ticks so far: %d)", msg, self._failures)

@@ -15,3 +15,7 @@ class ScenarioError(HwbcError):
 
 class QPError(HwbcError):
     """The wrench-distribution QP failed even with soft constraints."""
+
+
+class SimulationError(HwbcError):
+    """The plant was asked to do something it must refuse (e.g. apply a non-finite torque)."""

@@ -6,14 +6,18 @@ are rebuilt from the variant folders by `finish_scenario`. Every file is written
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import logging
 import math
 import os
 import platform
+import signal
 import subprocess
+import threading
 import time
+import traceback
 from collections.abc import Callable
 from dataclasses import dataclass
 from importlib import metadata
@@ -55,11 +59,15 @@ def write_atomic(path: Path, data: str | bytes) -> None:
     """Write to a temporary file in the same folder, then rename: never a half-written file."""
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    with open(tmp, "wb") as fh:
-        fh.write(data.encode() if isinstance(data, str) else data)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    try:
+        with open(tmp, "wb") as fh:
+            fh.write(data.encode() if isinstance(data, str) else data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:  # also KeyboardInterrupt: no temporary file is left behind
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def git_revision() -> str:
@@ -124,7 +132,7 @@ def _primary_signal(scenario: Scenario) -> tuple[str, Callable[[float], float]]:
             if spec.kind == "constant":
                 continue
             vec = spec.offset or spec.direction or spec.axis
-            u = np.asarray(vec, float) / np.linalg.norm(vec)
+            u = np.asarray(vec, float) / np.linalg.norm(np.asarray(vec, float))
             f = make(spec)
             who = "CoM" if frame == "com" else frame
             if kind == "position":
@@ -159,15 +167,21 @@ def run(
     progress: Progress | None = None,
     stop: Callable[[], bool] | None = None,
 ) -> RunRecord:
-    """Simulate one scenario with one variant and write its folder. Never raises for a fall."""
+    """Simulate one scenario with one variant and write its folder. Never raises for a fall, an
+    exception in the run (status `error`, traceback in run.json) or an interruption (`interrupted`):
+    the time series up to then is written either way."""
     folder = out / scenario.name / variant
     folder.mkdir(parents=True, exist_ok=True)
-    for stale in ("timeseries.csv", "run.json"):
-        (folder / stale).unlink(missing_ok=True)
+    for stale in ("timeseries.csv", "run.json", *(f.name for f in folder.glob(".*.tmp*"))):
+        (folder / stale).unlink(missing_ok=True)  # an older run's results never survive a new start
+    for stale in ("summary.csv", "figure.png", "figure.pdf"):  # rebuilt by finish_scenario; until then
+        (folder.parent / stale).unlink(missing_ok=True)  # no summary that disagrees with the folders
     started = time.time()
     rows: list[list[Any]] = []
     ticks: list[float] = []
+    qp_status: dict[str, int] = {}
     status, reason, t_end = "ok", "", float("nan")
+    trace = ""
     robot, plant = None, None
     try:
         robot = load_robot(robot_name or scenario.robot)
@@ -180,13 +194,15 @@ def run(
         n_settle = round(scenario.settle_time / 1e-3)
         n_total = n_settle + round(scenario.duration / 1e-3)
         hands = list(robot.hands.values())
+        log.info("%s/%s: simulating %d ticks", scenario.name, variant, n_total)
         for k in range(n_total):
             if k == n_settle:  # the scenario clock starts: capture the references
                 refs = _References(scenario, robot, ctrl.capture_reference(q))
-            t = plant.t
+            t = round(plant.t, 9)  # MuJoCo adds 1e-3 per tick: 0.9999999999 is the tick at t = 1 s
             ref = refs.at(max(t, 0.0)) if k >= n_settle else refs.base
             res = ctrl.tick(q, v, ref)
             ticks.append(res.timing["tick"])
+            qp_status[res.qp_status] = qp_status.get(res.qp_status, 0) + 1
             if k % LOG_EVERY == 0:
                 rows.append(_row(t, refs.signal(t) if t >= 0 else 0.0, ref, res, plant, hands))
             plant.step(res.tau)
@@ -196,16 +212,26 @@ def run(
             if why:
                 status, reason, t_end = "fell", f"{why} at t = {plant.t:.3f} s", plant.t
                 break
-            if stop is not None and stop():
-                status, reason, t_end = "interrupted", f"stopped at t = {plant.t:.3f} s", plant.t
+            if stop is not None and k % 50 == 0 and stop():
+                status, reason, t_end = (
+                    "interrupted",
+                    f"interrupted (batch stopped) at t = {plant.t:.3f} s",
+                    plant.t,
+                )
                 break
             if progress is not None and k % 200 == 0:
                 progress(k / n_total)
-    except KeyboardInterrupt:
-        status, reason = "interrupted", "KeyboardInterrupt"
+    except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM turned into KeyboardInterrupt("SIGTERM") by the CLI
+        t_end = plant.t if plant is not None else float("nan")
+        status, reason = "interrupted", f"interrupted ({str(exc) or 'SIGINT'}) at t = {t_end:.3f} s"
     except Exception as exc:  # one run's failure must not end the batch: record it
-        log.exception("run %s/%s failed", scenario.name, variant)
-        status, reason = "error", f"{type(exc).__name__}: {exc}"
+        log.debug("run %s/%s failed", scenario.name, variant, exc_info=True)
+        t_end = plant.t if plant is not None else float("nan")
+        where = f" at t = {t_end:.3f} s" if math.isfinite(t_end) else ""
+        status, reason = "error", f"{type(exc).__name__}{where}: {exc}"
+        trace = traceback.format_exc()
+    if status == "ok" and plant is not None:
+        t_end = plant.t
     if robot is not None and rows:
         df = pd.DataFrame(rows, columns=_columns(robot))
         write_atomic(folder / "timeseries.csv", df.to_csv(index=False, float_format="%.9g"))
@@ -213,7 +239,7 @@ def run(
     info = {
         "status": status,
         "reason": reason,
-        "t_end": t_end if math.isfinite(t_end) else None,
+        "t_end": round(t_end, 6) if math.isfinite(t_end) else None,
         "scenario": scenario.to_dict(),
         "scenario_file": str(scenario.path),
         "scenario_hash": scenario_hash(scenario),
@@ -226,6 +252,7 @@ def run(
         "wall_time_s": round(time.time() - started, 3),
         "started": time.strftime("%Y-%m-%dT%H:%M:%S%z", time.localtime(started)),
         "ticks": int(len(ticks)),
+        "qp_status_ticks": qp_status,  # ticks per QP status; `failed` ticks held the previous torque
         "tick_us": {
             k: float(f(tick_us))
             for k, f in (("median", np.median), ("p99", lambda x: np.percentile(x, 99)), ("max", np.max))
@@ -233,7 +260,12 @@ def run(
         if ticks
         else {},  # fmt: skip
         "log_every_ticks": LOG_EVERY,
+        "threads": {
+            k: os.environ.get(k) for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+        },
     }
+    if trace:
+        info["traceback"] = trace
     write_atomic(folder / "run.json", json.dumps(info, indent=2) + "\n")
     if progress is not None:
         progress(1.0)
@@ -280,30 +312,75 @@ def finish_scenario(scenario: Scenario, out: Path) -> pd.DataFrame:
     from .plots import scenario_figure
 
     folder = out / scenario.name
-    h = scenario_hash(scenario)
+    included, excluded = summary_sources(scenario, out)
+    for variant, why in excluded.items():
+        log.warning("%s left out of summary.csv: %s; rerun it or delete it", folder / variant, why)
     frames, series = [], {}
-    for variant in scenario.variants:
-        vdir = folder / variant
-        if not (vdir / "run.json").is_file() or not (vdir / "timeseries.csv").is_file():
-            continue
-        info = json.loads((vdir / "run.json").read_text())
-        if info.get("scenario_hash") != h:
-            log.warning("%s: from another configuration of %s; left out", vdir, scenario.name)
-            continue
-        df = pd.read_csv(vdir / "timeseries.csv")
+    for variant, info in included.items():
+        df = pd.read_csv(folder / variant / "timeseries.csv")
         series[variant] = (df, info)
         frames.append(summarize(df, scenario.name, variant, scenario.evaluate, scenario.steady_state_window))
     summary = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
     if frames:
         write_atomic(folder / "summary.csv", summary.to_csv(index=False, float_format="%.9g"))
         scenario_figure(scenario, series, folder)
+    else:  # nothing of this configuration left: an older summary or figure would mislead
+        for name in ("summary.csv", "figure.png", "figure.pdf"):
+            (folder / name).unlink(missing_ok=True)
     return summary
 
 
-def _worker(args: tuple[Scenario, str, Path, str | None, Any]) -> RunRecord:
-    scenario, variant, out, robot_name, queue = args
+def summary_sources(scenario: Scenario, out: Path) -> tuple[dict[str, dict[str, Any]], dict[str, str]]:
+    """The variant folders finish_scenario uses ({variant: run.json}) and those it leaves out
+    ({variant: why}): only complete folders of this exact scenario (same resolved-scenario hash)."""
+    folder, h = out / scenario.name, scenario_hash(scenario)
+    included: dict[str, dict[str, Any]] = {}
+    excluded: dict[str, str] = {}
+    for variant in scenario.variants:
+        vdir = folder / variant
+        if not (vdir / "run.json").is_file() or not (vdir / "timeseries.csv").is_file():
+            continue
+        try:
+            info = json.loads((vdir / "run.json").read_text())
+        except (OSError, ValueError) as exc:
+            excluded[variant] = f"unreadable run.json ({exc})"
+            continue
+        if not isinstance(info, dict) or info.get("scenario_hash") != h:
+            excluded[variant] = f"from another configuration of {scenario.name} (other scenario hash)"
+            continue
+        included[variant] = info
+    return included, excluded
+
+
+_WORKER: dict[str, Any] = {}  # in a pool process: the parent's progress queue and stop event
+
+
+def _worker_init(log_level: int, progress_queue: Any, stop_event: Any) -> None:
+    """Workers leave SIGINT/SIGTERM to the parent, which asks them to stop through the event; they
+    log `level: message` lines to the shared stderr at the parent's level."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    _WORKER.update(queue=progress_queue, stop=stop_event)
+    handler = logging.StreamHandler()
+    handler.setFormatter(_LowerLevelFormatter("%(levelname)s: %(message)s"))
+    pkg = logging.getLogger("hwbc_cli")
+    pkg.handlers, pkg.propagate = [handler], False
+    pkg.setLevel(log_level)
+
+
+class _LowerLevelFormatter(logging.Formatter):
+    def format(self, record: logging.LogRecord) -> str:
+        return super().format(record).replace(record.levelname, record.levelname.lower(), 1)
+
+
+def _worker(args: tuple[Scenario, str, Path, str | None]) -> RunRecord | None:
+    """One run in a pool process; None (nothing touched) if the batch was stopped before it started."""
+    scenario, variant, out, robot_name = args
+    q, stop_event = _WORKER["queue"], _WORKER["stop"]
+    if stop_event.is_set():
+        return None
     key = f"{scenario.name}/{variant}"
-    return run(scenario, variant, out, robot_name, progress=lambda f: queue.put((key, f)))
+    return run(scenario, variant, out, robot_name, lambda f: q.put((key, f)), stop_event.is_set)
 
 
 def run_batch(
@@ -315,35 +392,95 @@ def run_batch(
 ) -> list[RunRecord]:
     """Run (scenario, variant) pairs, `jobs` at a time in separate processes; then rebuild each
     scenario's summary and figure. on_progress(run key, fraction) is called in this process."""
+
+    notify: Callable[[str, float], None] = on_progress or (lambda key, f: None)
+    records: list[RunRecord] = []
+    if jobs <= 1:
+        try:
+            for scenario, variant in jobs_list:
+                key = f"{scenario.name}/{variant}"
+                rec = run(scenario, variant, out, robot_name, progress=functools.partial(notify, key))
+                records.append(rec)
+                if rec.status == "interrupted":  # Ctrl-C / SIGTERM: keep what ran, start nothing new
+                    break
+        except KeyboardInterrupt:  # between two runs: nothing is half-done, start nothing new
+            log.warning("interrupted between runs; the remaining runs are not started")
+    else:
+        records = _run_parallel(jobs_list, out, robot_name, jobs, notify)
+    seen: dict[str, Scenario] = {}
+    for scenario, _ in jobs_list:
+        seen.setdefault(scenario.name, scenario)
+    try:
+        for scenario in seen.values():
+            finish_scenario(scenario, out)
+    except KeyboardInterrupt:  # summaries are rebuilt from the variant folders by the next run
+        log.warning("interrupted while writing summaries and figures; the run folders are complete")
+    return records
+
+
+def _run_parallel(
+    jobs_list: list[tuple[Scenario, str]],
+    out: Path,
+    robot_name: str | None,
+    jobs: int,
+    notify: Callable[[str, float], None],
+) -> list[RunRecord]:
+    """Runs in `jobs` spawned processes. SIGINT / SIGTERM to this process set the stop event: the
+    running runs end `interrupted` with their data, the queued ones never start."""
     import multiprocessing as mp
     import queue as queue_mod
     from concurrent.futures import ProcessPoolExecutor
 
-    notify = on_progress or (lambda key, f: None)
+    ctx = mp.get_context("spawn")
+    q, stop_event = ctx.Queue(), ctx.Event()
+    signals: list[int] = []
+    main_thread = threading.current_thread() is threading.main_thread()
+    old = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)} if main_thread else {}
+    # While the workers start, SIGINT is ignored: they inherit that, so a Ctrl-C to the process
+    # group cannot kill one before _worker_init. Afterwards a signal only sets a flag (no exception
+    # in the middle of a queue operation); the loop below turns it into the stop event.
+    if main_thread:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        level = logging.getLogger("hwbc_cli").getEffectiveLevel()
+        pool = ProcessPoolExecutor(
+            max_workers=jobs, mp_context=ctx, initializer=_worker_init, initargs=(level, q, stop_event)
+        )
+        futures = [pool.submit(_worker, (s, v, out, robot_name)) for s, v in jobs_list]
+    finally:
+        if main_thread:
+            for sig in old:
+                signal.signal(sig, lambda signum, frame: signals.append(signum))
     records: list[RunRecord] = []
-    if jobs <= 1:
-        for scenario, variant in jobs_list:
-            key = f"{scenario.name}/{variant}"
-            records.append(
-                run(scenario, variant, out, robot_name, progress=lambda f, key=key: notify(key, f))
-            )
-    else:
-        ctx = mp.get_context("spawn")
-        with ctx.Manager() as manager:
-            q = manager.Queue()
-            with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
-                futures = [pool.submit(_worker, (s, v, out, robot_name, q)) for s, v in jobs_list]
-                while not all(f.done() for f in futures):
-                    try:
-                        notify(*q.get(timeout=0.2))
-                    except queue_mod.Empty:
-                        pass
-                while not q.empty():
-                    notify(*q.get())
-                records = [f.result() for f in futures]
-    seen: dict[str, Scenario] = {}
-    for scenario, _ in jobs_list:
-        seen.setdefault(scenario.name, scenario)
-    for scenario in seen.values():
-        finish_scenario(scenario, out)
+    try:
+        with pool:
+            while not all(f.done() for f in futures):
+                if signals and not stop_event.is_set():
+                    log.warning("interrupted: stopping the running runs, starting no new one")
+                    stop_event.set()
+                    for f in futures:
+                        f.cancel()
+                try:
+                    notify(*q.get(timeout=0.2))
+                except queue_mod.Empty:
+                    pass
+            while True:
+                try:
+                    notify(*q.get_nowait())
+                except queue_mod.Empty:
+                    break
+            for (scenario, variant), f in zip(jobs_list, futures, strict=True):
+                if f.cancelled():
+                    continue
+                try:
+                    rec = f.result()
+                except Exception as exc:  # the worker process itself died: still one record per run
+                    log.error("run %s/%s: worker failed: %s", scenario.name, variant, exc)
+                    rec = RunRecord(scenario.name, variant, "error",
+                                    f"worker failed: {type(exc).__name__}: {exc}", out / scenario.name / variant)  # fmt: skip
+                if rec is not None:
+                    records.append(rec)
+    finally:
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
     return records

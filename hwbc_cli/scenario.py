@@ -20,9 +20,9 @@ Schema (keys marked * are required; every other key is optional; unknown keys ar
       qp_backend: qpoases           # params.QP_BACKENDS
       friction: pyramid             # params.FRICTION_MODELS
       soft_order: [pose, int, com]  # a permutation of params.SOFT_TASKS
-      soft_weight_base: 1.0e4       # > 0
+      soft_weight_base: 1.0e4       # > 0, <= 1e6 (the weights are its powers)
       gains: {K_c: [1500, 1500, 3000], K_pose: 10}  # fields of params.Gains, 3-lists or scalars as there;
-                                                    # stiffness > 0, damping (D_*, B_*) >= 0
+                                                    # stiffness > 0, damping (D_*, B_*) >= 0, all <= 1e6
       contact: {f_min: 50, mu: 0.4, Q_diag: [6 numbers]}  # f_min >= 0, mu > 0, Q_diag > 0
     plant:                          # params.PlantParams: MuJoCo-only, unknown to the controller
       joint_damping: 0.0            # N·m·s/rad >= 0 on every actuated joint
@@ -70,6 +70,7 @@ from hwbc_cli.params import (
 )
 
 MAX_BYTES = 1_000_000
+MAX_GAIN = 1.0e6  # a gain (or soft-constraint weight base) above this is a typo, not an experiment
 DEFAULT_SETTLE_TIME = 2.0
 DEFAULT_STEADY_STATE_WINDOW = 1.0
 TRAJECTORY_KINDS = ("constant", "step", "ramped_sine")
@@ -207,8 +208,8 @@ def load_scenario(path: str | Path, robots_dir: str | Path = Path("robots")) -> 
         what = "; ".join(x for x in (e.context, e.problem) if x)
         raise ScenarioError(f"{file}:{line} invalid YAML: {what}") from None
     except yaml.reader.ReaderError as e:
-        line = text[: e.position].count("\n") + 1
-        msg = f"{file}:{line}: invalid YAML: character #x{e.character:04x} is not allowed"
+        at = text[: e.position].count("\n") + 1
+        msg = f"{file}:{at}: invalid YAML: character #x{e.character:04x} is not allowed"
         raise ScenarioError(msg) from None
     except yaml.YAMLError as e:
         raise ScenarioError(f"{file}: invalid YAML: {e}") from None
@@ -230,7 +231,8 @@ def load_scenarios(paths: Iterable[str | Path], robots_dir: str | Path = Path("r
             files += found
         else:
             files.append(p)
-    scenarios, seen = [], {}
+    scenarios: list[Scenario] = []
+    seen: dict[str, Path] = {}
     for f in files:
         s = load_scenario(f, robots_dir)
         if s.name in seen:
@@ -238,6 +240,32 @@ def load_scenarios(paths: Iterable[str | Path], robots_dir: str | Path = Path("r
         seen[s.name] = f
         scenarios.append(s)
     return scenarios
+
+
+def frames_used(scenario: Scenario) -> tuple[str, ...]:
+    """The hand frames a scenario needs from its robot: load frames and non-constant references."""
+    used = [ld.frame for ld in scenario.loads]
+    for frame, ref in scenario.references.items():
+        if frame != "com" and (ref.position.kind, ref.orientation.kind) != ("constant", "constant"):
+            used.append(frame)
+    return tuple(dict.fromkeys(used))
+
+
+def check_robot(scenario: Scenario, robot: str, robots_dir: str | Path = Path("robots")) -> None:
+    """ScenarioError unless `robot` (a --robot override) has every hand frame `scenario` uses."""
+    file = Path(robots_dir) / robot / "robot.yaml"
+    try:
+        data = yaml.safe_load(file.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as e:
+        raise ScenarioError(f"--robot: cannot read {file}: {e}") from None
+    hands = data.get("hands") if isinstance(data, dict) else None
+    frames = set(hands.values()) if isinstance(hands, dict) else set()
+    missing = [f for f in frames_used(scenario) if f not in frames]
+    if missing:
+        raise ScenarioError(
+            f"{scenario.path}: --robot {robot}: the scenario uses hand frame(s) {', '.join(missing)}, "
+            f"which {robot} does not have (its hands: {', '.join(sorted(frames)) or 'none'})"
+        )
 
 
 def _plain(v: Any) -> Any:
@@ -296,8 +324,10 @@ class _Reader:
                 self.fail(node, _join(path, key), f"required {what} missing")
         return out
 
-    def number(self, node: Node, path: str, low: float | None = None, strict: bool = False) -> float:
-        """A finite float; with `low`, value >= low (or > low if strict)."""
+    def number(
+        self, node: Node, path: str, low: float | None = None, strict: bool = False, high: float | None = None
+    ) -> float:
+        """A finite float; with `low`, value >= low (or > low if strict); with `high`, value <= high."""
         value = math.nan
         if isinstance(node, ScalarNode) and node.tag in (_TAG + "int", _TAG + "float"):
             try:
@@ -317,6 +347,8 @@ class _Reader:
             self.fail(node, path, f"{node.value!r} must be a finite number")
         if low is not None and (value < low or (strict and value == low)):
             self.fail(node, path, f"{value:g} must be {'>' if strict else '>='} {low:g}")
+        if high is not None and value > high:
+            self.fail(node, path, f"{value:g} must be <= {high:g}")
         return value
 
     def string(self, node: Node, path: str, choices: Sequence[str] | None = None) -> str:
@@ -354,11 +386,12 @@ class _Reader:
         low: float | None = None,
         strict: bool = False,
         unit: bool = False,
+        high: float | None = None,
     ) -> tuple[float, ...]:
         items = self.sequence(node, path, f"{n} numbers")
         if len(items) != n:
             self.fail(node, path, f"expected {n} numbers, got {len(items)}")
-        v = tuple(self.number(x, _join(path, i), low, strict) for i, x in enumerate(items))
+        v = tuple(self.number(x, _join(path, i), low, strict, high) for i, x in enumerate(items))
         if unit:
             norm = math.sqrt(sum(x * x for x in v))
             if norm < 1e-9:
@@ -509,21 +542,29 @@ class _Reader:
                 if len(changes[key]) != len(SOFT_TASKS):
                     self.fail(v, p, f"must list each of {', '.join(SOFT_TASKS)} exactly once")
             elif key == "soft_weight_base":
-                changes[key] = self.number(v, p, 0.0, strict=True)
+                changes[key] = self.number(v, p, 0.0, strict=True, high=MAX_GAIN)
             elif key == "gains":  # damping (D_*, B_*) may be zero, stiffness must be positive
-                changes[key] = self.overrides(v, p, defaults.gains, lambda f: not f.startswith(("D_", "B_")))
+                strict = lambda f: not f.startswith(("D_", "B_"))  # noqa: E731
+                changes[key] = self.overrides(v, p, defaults.gains, strict, high=MAX_GAIN)
             elif key == "contact":
                 changes[key] = self.overrides(v, p, defaults.contact, lambda f: f != "f_min")
         return replace(defaults, **changes)
 
-    def overrides(self, node: Node, path: str, base: Gains | ContactParams | PlantParams, strict: Any) -> Any:
-        """replace(base, ...) with values shaped like base's fields, all >= 0 (> 0 if strict(name))."""
+    def overrides(
+        self,
+        node: Node,
+        path: str,
+        base: Gains | ContactParams | PlantParams,
+        strict: Any,
+        high: float | None = None,
+    ) -> Any:
+        """replace(base, ...) with values shaped like base's fields, all >= 0 (> 0 if strict(name)), <= high."""
         names = [f.name for f in fields(base)]
         changes: dict[str, Any] = {}
         for key, v in self.mapping(node, path, names).items():
             default = getattr(base, key)
             if isinstance(default, tuple):
-                changes[key] = self.vector(v, _join(path, key), len(default), 0.0, strict(key))
+                changes[key] = self.vector(v, _join(path, key), len(default), 0.0, strict(key), high=high)
             else:
-                changes[key] = self.number(v, _join(path, key), 0.0, strict(key))
+                changes[key] = self.number(v, _join(path, key), 0.0, strict(key), high)
         return replace(base, **changes)

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from .errors import SimulationError
 from .params import PlantParams
 from .robot import Robot
 from .scenario import Load
@@ -67,7 +68,18 @@ class Plant:
         return self.data.qpos.copy(), self.data.qvel.copy()
 
     def step(self, tau: np.ndarray) -> None:
-        """Apply joint torques (pinocchio joint order) for one control period."""
+        """Apply joint torques (pinocchio joint order) for one control period.
+
+        A non-finite torque never reaches MuJoCo: SimulationError, and the plant is left untouched."""
+        tau = np.asarray(tau, dtype=float)
+        if tau.shape != (len(self.robot.state_map.act_idx),) or not np.all(np.isfinite(tau)):
+            bad = [
+                j for j, x in zip(self.robot.joint_names, np.ravel(tau), strict=False) if not np.isfinite(x)
+            ]
+            raise SimulationError(
+                f"refused joint torques at t = {self.t:.3f} s: "
+                + (f"non-finite for {', '.join(bad)}" if bad else f"shape {tau.shape}")
+            )
         self.data.ctrl[self.robot.state_map.act_idx] = tau
         self._apply_loads()
         for _ in range(self.substeps):

@@ -338,7 +338,7 @@ class WrenchQP:
                 log.debug("wrench QP stage %s infeasible (%s)", stage, self.backend)
                 continue
             if stage == "fallback":  # step 2: the soft stage on the part of m g0 that can be carried
-                log.warning("wrench QP: eq. (11) cannot hold, residual %s", np.round(x[-6:], 3))
+                log.debug("wrench QP: eq. (11) cannot hold, residual %s", np.round(x[-6:], 3))
                 x2 = self._step(replace(p, g_u=p.g_u - x[-6:]), "soft")
                 x = x if x2 is None else x2
             return self._solution(p, stage, x, time.perf_counter() - t0)

@@ -1,0 +1,3 @@
+from hwbc_cli.cli import main
+
+main()

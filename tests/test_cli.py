@@ -1,0 +1,98 @@
+"""The command line end to end, in a subprocess: the contract of DESIGN.md §10."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+HWBC = [sys.executable, "-m", "hwbc_cli"]
+
+
+def hwbc(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess[str]:
+    env = {**os.environ, "COLUMNS": "200", "MPLBACKEND": "Agg"}
+    return subprocess.run([*HWBC, *args], cwd=cwd, capture_output=True, text=True, env=env, timeout=900)
+
+
+def short_scenario(tmp_path: Path, **overrides: str) -> Path:
+    text = (ROOT / "scenarios" / "com_step.yaml").read_text()
+    text = text.replace("duration: 8.0", "duration: 1.5").replace("settle_time: 2.0", "settle_time: 0.5")
+    for old, new in overrides.items():
+        text = text.replace(old, new)
+    path = tmp_path / "short.yaml"
+    path.write_text(text)
+    return path
+
+
+def test_list_shows_toro():
+    res = hwbc("list")
+    assert res.returncode == 0, res.stderr
+    assert "toro" in res.stdout and "76.40" in res.stdout and "25" in res.stdout
+
+
+def test_validate_accepts_the_shipped_scenarios():
+    res = hwbc("validate", "scenarios/")
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.count(": ok") == 5
+
+
+def test_bad_variant_is_exit_2_and_writes_nothing(tmp_path):
+    out = tmp_path / "out"
+    res = hwbc("run", "scenarios/com_step.yaml", "--variant", "int-over-com", "--out", str(out))
+    assert res.returncode == 2
+    assert "int_over_com, com_over_int, hro" in res.stderr
+    assert "Traceback" not in res.stderr
+    assert not out.exists()
+
+
+def test_bad_scenario_is_exit_2_with_file_line_and_field(tmp_path):
+    bad = short_scenario(
+        tmp_path, **{"qp_backend": "qp_backend", "robot: toro": "robot: toro\nsettle_tim: 1"}
+    )
+    out = tmp_path / "out"
+    res = hwbc("run", str(bad), "--out", str(out))
+    assert res.returncode == 2
+    assert "short.yaml:" in res.stderr and "settle_tim" in res.stderr
+    assert not out.exists()
+
+
+@pytest.mark.slow
+def test_run_writes_exactly_the_contract_files_and_compare_reads_them(tmp_path):
+    out = tmp_path / "res"
+    res = hwbc("run", str(short_scenario(tmp_path)), "--variant", "hro", "--out", str(out))
+    assert res.returncode == 0, res.stderr
+    files = sorted(str(p.relative_to(out)) for p in out.rglob("*") if p.is_file())
+    assert files == [
+        "com_step/figure.pdf",
+        "com_step/figure.png",
+        "com_step/hro/run.json",
+        "com_step/hro/timeseries.csv",
+        "com_step/summary.csv",
+    ]
+    info = json.loads((out / "com_step/hro/run.json").read_text())
+    assert info["status"] == "ok" and info["variant"] == "hro"
+    assert info["scenario"]["duration"] == 1.5 and info["packages"]["pin"] != "missing"
+    assert info["ticks"] == 2000 and info["tick_us"]["median"] > 0
+    ts = pd.read_csv(out / "com_step/hro/timeseries.csv")
+    for col in ("t", "reference", "hand_r_pos_err", "com_pos_err", "F_cmd_sole_r_fz", "F_meas_sole_l_fz",
+                "tau_r_knee_y", "qp_status", "tick_us"):  # fmt: skip
+        assert col in ts.columns, col
+    assert ts["t"].iloc[0] == pytest.approx(-0.5) and ts["t"].iloc[-1] == pytest.approx(1.495)
+    # the step of +0.05 m at t = 1 s is in the logged reference
+    assert ts.loc[ts["t"] >= 1.0, "reference"].min() == pytest.approx(0.05)
+    assert ts.loc[ts["t"] < 1.0, "reference"].abs().max() == 0.0
+    summary = pd.read_csv(out / "com_step/summary.csv")
+    assert list(summary["quantity"]) == ["hand_r_pos_err", "hand_r_rot_err"]
+    assert list(summary.columns) == ["scenario", "variant", "quantity", "unit", "peak", "rms", "steady_state"]
+    after = ts[ts["t"] >= 0]["hand_r_pos_err"]
+    assert summary.loc[0, "peak"] == pytest.approx(after.abs().max(), rel=1e-6)
+    cmp = hwbc("compare", str(out), "--format", "md")
+    assert cmp.returncode == 0, cmp.stderr
+    assert "| com_step | hand_r_pos_err [m] | peak |" in cmp.stdout
+    assert "not run" in cmp.stdout  # claims needing the other variants are not faked

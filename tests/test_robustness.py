@@ -1,0 +1,488 @@
+"""Bad input, faults, interruptions and reruns never cost a user their results (DESIGN.md §10).
+
+Everything but the NaN guard and the atomic write goes through the CLI in a subprocess: exit codes,
+the one stderr message, files present or absent.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import io
+import json
+import logging
+import os
+import shutil
+import signal
+import subprocess
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from test_cli import HWBC, ROOT, hwbc, short_scenario
+from test_scenario import VALUES
+from typer.testing import CliRunner
+
+from hwbc_cli.cli import app
+from hwbc_cli.errors import SimulationError
+from hwbc_cli.runner import LOG_EVERY, write_atomic
+
+STARTUP_TIMEOUT = 180  # s until a run reports that it simulates; generous for slow machines
+RUN_TIMEOUT = 300
+LONG = {"duration: 1.5": "duration: 30.0"}  # a run that is certainly still going when it is signalled
+
+
+def _line_of(path: Path, text: str) -> int:
+    return next(i for i, line in enumerate(path.read_text().splitlines(), 1) if text in line)
+
+
+def _one_error_line(stderr: str) -> str:
+    lines = [line for line in stderr.splitlines() if line.strip()]
+    assert len(lines) == 1, stderr
+    assert lines[0].startswith("error: ") and "Traceback" not in stderr, stderr
+    return lines[0]
+
+
+def _files(folder: Path) -> list[str]:
+    return sorted(str(p.relative_to(folder)) for p in folder.rglob("*") if p.is_file())
+
+
+def _run_json(folder: Path) -> dict:
+    return json.loads((folder / "run.json").read_text())
+
+
+# -- 1. bad input: exit 2, one message naming file, line, field and what is allowed; nothing written ----
+
+# (replace old -> new in the 1.5 s com_step, the line holding `marker`, the field path, what is allowed)
+BAD_FIELDS = {
+    "unknown key": ("robot: toro", "robot: toro\nsettle_tim: 1", "settle_tim:", "settle_tim", "allowed: name,"),
+    "misspelt variant": (
+        "variants: [int_over_com, com_over_int, hro]", "variants: [int-over-com]", "variants:",
+        "variants[0]", "is not one of int_over_com, com_over_int, hro",
+    ),
+    "misspelt robot": ("robot: toro", "robot: torro", "robot:", "robot", "is not one of toro"),
+    "wrong type": ("duration: 1.5", "duration: [1.5]", "duration:", "duration", "expected a number"),
+    "negative duration": ("duration: 1.5", "duration: -1.5", "duration:", "duration", "must be > 0"),
+    "zero duration": ("duration: 1.5", "duration: 0", "duration:", "duration", "must be > 0"),
+    "negative gain": (
+        "robot: toro", "robot: toro\ncontroller: {gains: {K_c: [1500, -1, 3000]}}", "controller:",
+        "controller.gains.K_c[1]", "must be > 0",
+    ),
+    "huge gain": (
+        "robot: toro", "robot: toro\ncontroller: {gains: {K_pose: 1.0e9}}", "controller:",
+        "controller.gains.K_pose", "must be <= 1e+06",
+    ),
+    "unknown frame": ("  com:", "  hand_x: {}\n  com:", "hand_x", "references.hand_x", "allowed: com, hand_r, hand_l"),
+    "unknown load frame": (
+        "robot: toro", "robot: toro\nloads: [{frame: hand_x, mass: 5}]", "loads:", "loads[0].frame",
+        "is not one of hand_r, hand_l",
+    ),
+    "malformed YAML": ("duration: 1.5", "duration: 1.5\n  evaluate: [x", "evaluate: [x", "", "invalid YAML"),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("case", list(BAD_FIELDS))
+def test_bad_scenario_field_is_exit_2_with_file_line_field_and_allowed_values(tmp_path, case):
+    old, new, marker, field, allowed = BAD_FIELDS[case]
+    bad = short_scenario(tmp_path, **{old: new})
+    out = tmp_path / "out"
+    for cmd in (["validate", str(bad)], ["run", str(bad), "--out", str(out)]):
+        res = hwbc(*cmd)
+        assert res.returncode == 2, res.stderr
+        msg = _one_error_line(res.stderr)
+        assert f"{bad}:{_line_of(bad, marker)}:" in msg, msg
+        assert f": {field}:" in msg if field else "invalid YAML" in msg, msg
+        assert allowed in msg, msg
+    assert not out.exists()
+
+
+def _empty_file(tmp: Path) -> tuple[Path, str]:
+    (tmp / "empty.yaml").write_text("")
+    return tmp / "empty.yaml", "empty.yaml:1: (top level): the file is empty; expected keys name,"
+
+
+def _empty_dir(tmp: Path) -> tuple[Path, str]:
+    (tmp / "nothing").mkdir()
+    (tmp / "nothing" / "notes.txt").write_text("not a scenario")
+    return tmp / "nothing", "nothing: directory holds no *.yaml scenario files"
+
+
+def _huge_file(tmp: Path) -> tuple[Path, str]:
+    (tmp / "huge.yaml").write_text("# padding\n" * 200_000)
+    return tmp / "huge.yaml", "huge.yaml: 2000000 bytes is more than the 1000000 bytes allowed"
+
+
+def _missing_file(tmp: Path) -> tuple[Path, str]:
+    return tmp / "missing.yaml", "missing.yaml: no such file"
+
+
+def _binary_file(tmp: Path) -> tuple[Path, str]:
+    (tmp / "binary.yaml").write_bytes(b"\xff\xfe\x00name")
+    return tmp / "binary.yaml", "binary.yaml: not UTF-8 text"
+
+
+@pytest.mark.parametrize("make", [_empty_file, _empty_dir, _huge_file, _missing_file, _binary_file])
+def test_bad_scenario_file_is_exit_2_and_writes_nothing(tmp_path, make):
+    path, expected = make(tmp_path)
+    out = tmp_path / "out"
+    res = hwbc("run", str(path), "--out", str(out))
+    assert res.returncode == 2, res.stderr
+    assert expected in _one_error_line(res.stderr)
+    assert not out.exists()
+
+
+def test_bad_options_are_exit_2_and_write_nothing(tmp_path):
+    good = short_scenario(tmp_path)
+    out = tmp_path / "out"
+    a_file = tmp_path / "a_file"
+    a_file.write_text("")
+    cases = [
+        (["--robot", "torro"], "--robot: unknown robot 'torro' (robots in"),
+        (["--variant", "hro", "--variant", "int-over-com"], "int_over_com, com_over_int, hro"),
+        (["--out", str(a_file)], f"--out: {a_file} exists and is not a folder"),
+        (["--out", str(a_file / "sub")], f"--out: {a_file} is not a folder"),
+    ]
+    for args, expected in cases:
+        res = hwbc("run", str(good), *(args if "--out" in args else [*args, "--out", str(out)]))
+        assert res.returncode == 2, (args, res.stderr)
+        assert expected in _one_error_line(res.stderr), args
+    only_hro = short_scenario(tmp_path, **{"com_over_int, hro]": "hro]"})
+    res = hwbc("run", str(only_hro), "--variant", "com_over_int", "--out", str(out))
+    assert res.returncode == 2
+    assert "--variant com_over_int: the scenario lists only int_over_com, hro" in _one_error_line(res.stderr)
+    assert not out.exists()
+
+
+def test_traceback_only_with_debug(tmp_path):
+    bad = short_scenario(tmp_path, **{"duration: 1.5": "duration: -1"})
+    out = tmp_path / "out"
+    plain = hwbc("run", str(bad), "--out", str(out))
+    debug = hwbc("run", str(bad), "--out", str(out), "--debug")
+    assert plain.returncode == debug.returncode == 2
+    assert "Traceback" not in plain.stderr
+    assert "Traceback" in debug.stderr and "duration: -1 must be > 0" in debug.stderr
+    assert not out.exists()
+
+
+def test_compare_on_missing_empty_or_damaged_folder_is_exit_2(tmp_path):
+    (tmp_path / "empty").mkdir()
+    (tmp_path / "damaged" / "x").mkdir(parents=True)
+    (tmp_path / "damaged" / "x" / "summary.csv").write_text("")
+    for name, expected in (
+        ("missing", "missing: no such folder"),
+        ("empty", "empty: no <scenario>/summary.csv found"),
+        ("damaged", "damaged: cannot read the results"),
+    ):
+        res = hwbc("compare", str(tmp_path / name))
+        assert res.returncode == 2, res.stderr
+        assert expected in _one_error_line(res.stderr)
+
+
+# The loader fuzz of test_scenario.py, at the CLI: mutations of a real scenario file.
+BASE_DOC = yaml.safe_load((ROOT / "scenarios" / "com_step.yaml").read_text())
+
+
+def _paths(node, prefix=()):
+    yield prefix
+    if isinstance(node, dict):
+        for k, v in node.items():
+            yield from _paths(v, (*prefix, k))
+    elif isinstance(node, list):
+        for i, v in enumerate(node):
+            yield from _paths(v, (*prefix, i))
+
+
+@st.composite
+def mutated_scenarios(draw) -> str:
+    doc = copy.deepcopy(BASE_DOC)
+    for _ in range(draw(st.integers(1, 3))):
+        path = draw(st.sampled_from(list(_paths(doc))))
+        if not path:
+            doc = draw(VALUES)
+            continue
+        parent = doc
+        for k in path[:-1]:
+            parent = parent[k]
+        op = draw(st.sampled_from(["drop", "replace", "insert"]))
+        if op == "drop":
+            del parent[path[-1]]
+        elif op == "insert" and isinstance(parent[path[-1]], dict):
+            parent[path[-1]][draw(st.text(max_size=10))] = draw(VALUES)
+        else:
+            parent[path[-1]] = draw(VALUES)
+    return yaml.safe_dump(doc, allow_unicode=True)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    mutated_scenarios()
+    | st.text(alphabet=st.sampled_from([*"name:robot duration [],{}-\n'\"&*!#0.5e", "\t"]))
+)
+def test_fuzzed_scenario_files_at_the_cli_never_traceback_or_write(text):
+    runner = CliRunner()
+    with tempfile.TemporaryDirectory() as d:
+        path, out = Path(d) / "s.yaml", Path(d) / "out"
+        path.write_text(text, encoding="utf-8")
+        res = runner.invoke(app, ["validate", str(path)])
+        assert res.exit_code in (0, 2), res.output
+        assert res.exception is None or isinstance(res.exception, SystemExit), res.exception
+        assert "Traceback" not in res.output
+        if res.exit_code == 2:  # invalid: `run` refuses it the same way and creates nothing
+            assert f"error: {path}:" in res.output, res.output
+            res = runner.invoke(app, ["run", str(path), "--out", str(out)])
+            assert res.exit_code == 2 and "Traceback" not in res.output, res.output
+            assert not out.exists()
+
+
+# -- 2. faults during a run: fell and error are recorded per run, the batch goes on; no NaN torque ------
+
+
+def test_a_fall_is_recorded_with_time_and_reason_and_the_batch_goes_on(tmp_path):
+    batch = tmp_path / "batch"
+    batch.mkdir()
+    falls = short_scenario(
+        tmp_path, **{"name: com_step": "name: a_falls", "[0.0, 0.0, 0.05]": "[0.4, 0.0, 0.0]"}
+    )
+    falls.rename(batch / "a_falls.yaml")
+    short_scenario(tmp_path).rename(batch / "b_ok.yaml")
+    out = tmp_path / "out"
+    res = hwbc("run", str(batch), "--variant", "hro", "--out", str(out))
+    assert res.returncode == 1, res.stderr
+    info = _run_json(out / "a_falls" / "hro")
+    assert info["status"] == "fell" and f"at t = {info['t_end']:.3f} s" in info["reason"]
+    assert 1.0 < info["t_end"] < 1.5  # the 0.4 m CoM step at t = 1 s pushes it over
+    ts = pd.read_csv(out / "a_falls" / "hro" / "timeseries.csv")
+    assert info["t_end"] - (LOG_EVERY + 1) * 1e-3 <= ts["t"].iloc[-1] < info["t_end"]  # data up to the fall
+    assert (out / "a_falls" / "summary.csv").is_file()
+    assert _run_json(out / "com_step" / "hro")["status"] == "ok"
+    assert (out / "com_step" / "summary.csv").is_file()
+
+
+@pytest.fixture
+def broken_robots(tmp_path) -> Path:
+    """A robots folder: toro, and `broken`, whose robot.yaml is fine but whose MJCF does not parse."""
+    root = tmp_path / "robots"
+    shutil.copytree(ROOT / "robots" / "toro", root / "toro")
+    (root / "broken").mkdir()
+    shutil.copy(root / "toro" / "robot.yaml", root / "broken" / "robot.yaml")
+    (root / "broken" / "toro.xml").write_text("<mujoco><worldbody><body")
+    (root / "broken" / "scene.xml").write_text("<mujoco/>")
+    return root
+
+
+def test_an_exception_in_one_run_is_recorded_as_error_and_the_others_finish(
+    tmp_path, broken_robots, monkeypatch
+):
+    monkeypatch.setenv("HWBC_ROBOTS", str(broken_robots))  # hwbc(...) passes the environment on
+    batch = tmp_path / "batch"
+    batch.mkdir()
+    short_scenario(tmp_path, **{"name: com_step": "name: a_broken", "robot: toro": "robot: broken"}).rename(
+        batch / "a_broken.yaml"
+    )
+    short_scenario(tmp_path).rename(batch / "b_ok.yaml")
+    out = tmp_path / "out"
+    res = hwbc("run", str(batch), "--variant", "hro", "--variant", "int_over_com", "--out", str(out))
+    assert res.returncode == 1, res.stderr
+    assert "Traceback" not in res.stderr
+    for v in ("hro", "int_over_com"):
+        info = _run_json(out / "a_broken" / v)
+        assert info["status"] == "error" and "toro.xml" in info["reason"], info["reason"]
+        assert "Traceback" in info["traceback"]  # for the user who wants it, not on the terminal
+        assert _run_json(out / "com_step" / v)["status"] == "ok"
+    assert _files(out / "a_broken") == ["hro/run.json", "int_over_com/run.json"]
+    assert list(pd.read_csv(out / "com_step" / "summary.csv")["variant"].unique()) == ["int_over_com", "hro"]
+    # --robot broken: the same per-run error for every run of the batch
+    res = hwbc("run", str(batch / "b_ok.yaml"), "--robot", "broken", "--variant", "hro", "--out", str(out))
+    assert res.returncode == 1
+    assert _run_json(out / "com_step" / "hro")["status"] == "error"
+
+
+@pytest.fixture(scope="module")
+def toro():
+    from hwbc_cli.robot import load_robot
+
+    return load_robot("toro")
+
+
+def test_non_finite_torque_never_reaches_the_plant(toro):
+    from hwbc_cli.sim import Plant
+
+    plant = Plant(toro)
+    plant.reset(*toro.standing_mj_state())
+    ctrl, t = plant.data.ctrl.copy(), plant.t
+    for bad in (np.nan, np.inf):
+        tau = np.zeros(toro.n)
+        tau[3] = bad
+        with pytest.raises(SimulationError, match=f"non-finite for {toro.joint_names[3]}"):
+            plant.step(tau)
+        assert np.array_equal(plant.data.ctrl, ctrl) and plant.t == t
+
+
+def test_controller_holds_the_previous_torque_when_the_new_one_is_not_finite(toro, caplog, monkeypatch):
+    from hwbc_cli.controller import Controller
+
+    monkeypatch.setattr(logging.getLogger("hwbc_cli"), "propagate", True)  # CliRunner tests turn it off
+
+    ctrl = Controller(toro, "hro")
+    qpos, qvel = toro.standing_mj_state()
+    q, v = toro.state_map.to_pin(qpos, qvel)
+    ref = ctrl.capture_reference(q)
+    first = ctrl.tick(q, v, ref)
+    solve = ctrl.tick_qp.solve
+    ctrl.tick_qp.solve = lambda *a: dataclasses.replace(solve(*a), tau=np.full(toro.n, np.nan))
+    second = ctrl.tick(q, v, ref)
+    assert np.array_equal(second.tau, first.tau) and second.qp_status == "failed"
+    assert "non-finite torque" in caplog.text
+
+
+# -- 3. interruptions, atomic files, reruns ---------------------------------------------------------------
+
+
+class _Cli:
+    """`hwbc ... --debug` in the background; waits for its runs to report that they simulate."""
+
+    def __init__(self, *args: str) -> None:
+        env = {**os.environ, "COLUMNS": "200", "MPLBACKEND": "Agg"}
+        self.proc = subprocess.Popen([*HWBC, *args, "--debug"], cwd=ROOT, env=env, text=True,
+                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE)  # fmt: skip
+        self.lines: list[str] = []
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+
+    def _read(self) -> None:
+        assert self.proc.stderr is not None
+        for line in self.proc.stderr:
+            self.lines.append(line)
+
+    def wait_simulating(self, n: int = 1) -> None:
+        deadline = time.monotonic() + STARTUP_TIMEOUT
+        while sum("simulating" in line for line in self.lines) < n:
+            assert self.proc.poll() is None, "".join(self.lines)
+            assert time.monotonic() < deadline, "".join(self.lines)
+            time.sleep(0.05)
+
+    def finish(self) -> tuple[int, str]:
+        self.proc.wait(timeout=RUN_TIMEOUT)
+        self._reader.join(timeout=10)
+        return self.proc.returncode, "".join(self.lines)
+
+
+def _assert_valid_partial(vdir: Path, duration: float = 30.0) -> dict:
+    info = _run_json(vdir)
+    assert info["status"] == "interrupted", info["reason"]
+    assert info["ticks"] > 0 and info["t_end"] is not None and info["t_end"] < duration
+    ts = pd.read_csv(vdir / "timeseries.csv")
+    assert list(ts.columns)[:2] == ["t", "reference"] and list(ts.columns)[-1] == "tick_us"
+    # every logged tick, none half-written (the signal may land between a tick and its row)
+    assert 0 <= -(-info["ticks"] // LOG_EVERY) - len(ts) <= 1
+    assert not ts.drop(columns=["relaxed"]).isna().any().any()
+    assert np.allclose(np.diff(ts["t"]), LOG_EVERY * 1e-3)
+    assert ts["t"].iloc[-1] <= info["t_end"]
+    assert not [p for p in vdir.iterdir() if ".tmp" in p.name]
+    return info
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_flushes_the_run_marks_it_interrupted_and_starts_no_other(tmp_path, sig):
+    scenario = short_scenario(tmp_path, **LONG)
+    out = tmp_path / "out"
+    cli = _Cli("run", str(scenario), "--variant", "hro", "--variant", "int_over_com", "--out", str(out))
+    cli.wait_simulating()
+    time.sleep(1.0)  # about a second of simulation
+    cli.proc.send_signal(sig)
+    code, stderr = cli.finish()
+    assert code == 1, stderr
+    info = _assert_valid_partial(out / "com_step" / "hro")
+    assert sig.name in info["reason"]
+    assert not (out / "com_step" / "int_over_com").exists()
+    assert "1 of 2 runs were not started" in stderr
+
+
+def test_a_signal_in_a_parallel_batch_stops_every_running_run_and_starts_no_new_one(tmp_path):
+    scenario = short_scenario(tmp_path, **LONG)  # three variants, two processes
+    out = tmp_path / "out"
+    cli = _Cli("run", str(scenario), "--jobs", "2", "--out", str(out))
+    cli.wait_simulating(2)
+    time.sleep(1.0)
+    cli.proc.send_signal(signal.SIGINT)
+    code, stderr = cli.finish()
+    assert code == 1, stderr
+    started = sorted(p.name for p in (out / "com_step").iterdir() if p.is_dir())
+    assert started == ["com_over_int", "int_over_com"], stderr
+    for v in started:
+        _assert_valid_partial(out / "com_step" / v)
+    assert "Traceback" not in stderr
+
+
+def test_a_killed_run_leaves_no_file_that_looks_complete(tmp_path):
+    scenario = short_scenario(tmp_path)
+    out = tmp_path / "out"
+    assert hwbc("run", str(scenario), "--variant", "hro", "--out", str(out)).returncode == 0
+    long = short_scenario(tmp_path, **LONG)
+    cli = _Cli("run", str(long), "--variant", "hro", "--out", str(out))
+    cli.wait_simulating()
+    cli.proc.send_signal(signal.SIGKILL)
+    cli.finish()
+    # the earlier run's files went when the new run started, the new ones were never written
+    assert not [f for f in _files(out) if not f.startswith("com_step/hro/.")], _files(out)
+    assert not (out / "com_step" / "hro" / "timeseries.csv").exists()
+
+
+def test_write_atomic_keeps_the_old_file_when_writing_fails(tmp_path):
+    target = tmp_path / "timeseries.csv"
+    write_atomic(target, "t\n0.0\n")
+    with pytest.raises(UnicodeEncodeError):
+        write_atomic(target, "t\n0.0\n\ud800")  # fails while writing
+    assert target.read_text() == "t\n0.0\n"
+    assert [p.name for p in tmp_path.iterdir()] == ["timeseries.csv"]
+
+
+def test_a_rerun_never_silently_mixes_old_and_new_results(tmp_path):
+    out = tmp_path / "out"
+    (tmp_path / "first").mkdir()
+    (tmp_path / "other").mkdir()
+    first = short_scenario(tmp_path / "first")
+    assert hwbc("run", str(first), "--variant", "hro", "--out", str(out)).returncode == 0
+    # the same scenario name, another configuration: the old hro results are left out, and said so
+    other = short_scenario(tmp_path / "other", **{"duration: 1.5": "duration: 1.4"})
+    res = hwbc("run", str(other), "--variant", "int_over_com", "--out", str(out))
+    assert res.returncode == 0, res.stderr
+    assert "com_step/hro left out of summary.csv: from another configuration" in res.stderr
+    assert list(pd.read_csv(out / "com_step" / "summary.csv")["variant"].unique()) == ["int_over_com"]
+    # back to the first configuration: hro's folder matches again, and the warning says it is older
+    res = hwbc("run", str(first), "--variant", "com_over_int", "--out", str(out))
+    assert res.returncode == 0, res.stderr
+    assert "summary.csv includes hro from an earlier run" in res.stderr
+    assert "com_step/int_over_com left out of summary.csv" in res.stderr
+    assert list(pd.read_csv(out / "com_step" / "summary.csv")["variant"].unique()) == ["com_over_int", "hro"]
+
+
+# -- 4. determinism ---------------------------------------------------------------------------------------
+
+
+def _without_column(csv_text: str, column: str) -> str:
+    df = pd.read_csv(io.StringIO(csv_text), dtype=str, keep_default_na=False)
+    return df.drop(columns=[column]).to_csv(index=False)
+
+
+def test_the_same_scenario_twice_gives_identical_results_but_for_tick_times(tmp_path):
+    scenario = short_scenario(tmp_path)
+    outs = [tmp_path / "a", tmp_path / "b"]
+    for out in outs:
+        res = hwbc("run", str(scenario), "--variant", "hro", "--out", str(out))
+        assert res.returncode == 0, res.stderr
+    a, b = (out / "com_step" for out in outs)
+    assert (a / "summary.csv").read_bytes() == (b / "summary.csv").read_bytes()
+    ts_a, ts_b = ((d / "hro" / "timeseries.csv").read_text() for d in (a, b))
+    assert _without_column(ts_a, "tick_us") == _without_column(ts_b, "tick_us")  # text, not a tolerance
+    assert ts_a.splitlines()[0] == ts_b.splitlines()[0]
+    timing = ("started", "wall_time_s", "tick_us")
+    info_a, info_b = ({k: v for k, v in _run_json(d / "hro").items() if k not in timing} for d in (a, b))
+    assert info_a == info_b
