@@ -18,7 +18,8 @@ Kinds (fields of scenario.TrajectorySpec):
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -27,28 +28,38 @@ from hwbc_cli.scenario import TrajectorySpec
 Offset = Callable[[float], np.ndarray]
 
 
+def _req(spec: TrajectorySpec, what: str, *names: str) -> list[Any]:
+    """The named fields of spec; a missing one is an error (the scenario loader guarantees them)."""
+    values = [getattr(spec, n) for n in names]
+    missing = [n for n, v in zip(names, values, strict=True) if v is None]
+    if missing:
+        raise ValueError(f"{spec.kind} {what} reference needs {', '.join(missing)}")
+    return values
+
+
 def envelope(spec: TrajectorySpec, amplitude: float, t: float) -> float:
     """Trapezoidal envelope a(t) of a ramped sine with peak `amplitude`."""
-    tau = t - spec.start
-    up, hold, down = spec.ramp_up, spec.hold, spec.ramp_down
+    start, up, hold, down = _req(spec, "ramped_sine", "start", "ramp_up", "hold", "ramp_down")
+    tau = t - start
     if tau < 0.0 or tau >= up + hold + down:
         return 0.0
     if tau < up:
-        return amplitude * tau / up
+        return float(amplitude * tau / up)
     if tau < up + hold:
         return amplitude
-    return amplitude * (1.0 - (tau - up - hold) / down)
+    return float(amplitude * (1.0 - (tau - up - hold) / down))
 
 
-def _step(vector: tuple[float, ...], time: float) -> Offset:
+def _step(vector: Sequence[float], time: float) -> Offset:
     v = np.array(vector, dtype=float)
     return lambda t: v.copy() if t >= time else np.zeros(3)
 
 
-def _ramped_sine(spec: TrajectorySpec, direction: tuple[float, ...], amplitude: float) -> Offset:
+def _ramped_sine(spec: TrajectorySpec, direction: Sequence[float], amplitude: float) -> Offset:
     d = np.array(direction, dtype=float)
-    omega, phase = 2.0 * math.pi * spec.frequency, math.radians(spec.phase_deg)
-    return lambda t: d * (envelope(spec, amplitude, t) * math.sin(omega * (t - spec.start) + phase))
+    frequency, phase_deg, start = _req(spec, "ramped_sine", "frequency", "phase_deg", "start")
+    omega, phase = 2.0 * math.pi * frequency, math.radians(phase_deg)
+    return lambda t: d * (envelope(spec, amplitude, t) * math.sin(omega * (t - start) + phase))
 
 
 def _zero(t: float) -> np.ndarray:
@@ -61,38 +72,23 @@ def _constant(spec: TrajectorySpec) -> Offset:
     return _zero
 
 
-def _require(spec: TrajectorySpec, names: tuple[str, ...], what: str) -> None:
-    missing = [n for n in names if getattr(spec, n) is None]
-    if missing:
-        raise ValueError(f"{spec.kind} {what} reference needs {', '.join(missing)}")
-
-
 def position_offset(spec: TrajectorySpec) -> Offset:
     """t ↦ offset (3,) [m] from the captured initial position."""
     if spec.kind == "step":
-        _require(spec, ("time", "offset"), "position")
-        return _step(spec.offset, spec.time)
+        time, offset = _req(spec, "position", "time", "offset")
+        return _step(offset, time)
     if spec.kind == "ramped_sine":
-        _require(
-            spec,
-            ("direction", "amplitude", "frequency", "ramp_up", "hold", "ramp_down", "start", "phase_deg"),
-            "position",
-        )
-        return _ramped_sine(spec, spec.direction, spec.amplitude)
+        direction, amplitude = _req(spec, "position", "direction", "amplitude")
+        return _ramped_sine(spec, direction, amplitude)
     return _constant(spec)
 
 
 def rotation_offset(spec: TrajectorySpec) -> Offset:
     """t ↦ rotation vector (3,) = axis · angle [rad], world frame."""
     if spec.kind == "step":
-        _require(spec, ("time", "axis", "angle_deg"), "orientation")
-        rotvec = tuple(a * math.radians(spec.angle_deg) for a in spec.axis)
-        return _step(rotvec, spec.time)
+        time, axis, angle_deg = _req(spec, "orientation", "time", "axis", "angle_deg")
+        return _step([a * math.radians(angle_deg) for a in axis], time)
     if spec.kind == "ramped_sine":
-        _require(
-            spec,
-            ("axis", "amplitude_deg", "frequency", "ramp_up", "hold", "ramp_down", "start", "phase_deg"),
-            "orientation",
-        )
-        return _ramped_sine(spec, spec.axis, math.radians(spec.amplitude_deg))
+        axis, amplitude_deg = _req(spec, "orientation", "axis", "amplitude_deg")
+        return _ramped_sine(spec, axis, math.radians(amplitude_deg))
     return _constant(spec)
