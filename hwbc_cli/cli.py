@@ -253,6 +253,34 @@ def compare(
             console.print(table)
 
 
+@app.command()
+def bench(
+    variant: Annotated[list[str] | None, typer.Option(help="benchmark only this variant (repeatable)")] = None,
+    ticks: Annotated[int, typer.Option(min=100, help="ticks per phase (standing, after a CoM step)")] = 5000,
+    backend: Annotated[str | None, typer.Option(help="QP backend (default: the controller's)")] = None,
+    json_out: Annotated[bool, typer.Option("--json", help="print JSON instead of a table")] = False,
+    debug: Annotated[bool, typer.Option(help="show tracebacks")] = False,
+) -> None:
+    """Controller tick per part (median, p99) and the closed-loop real-time factor, per variant."""
+    import dataclasses
+    import json
+
+    from .bench import format_table, run_bench
+    from .hierarchy import get_variant
+    from .params import QP_BACKENDS, VARIANTS, ControllerParams
+
+    try:
+        for v in variant or []:
+            get_variant(v)
+        if backend is not None and backend not in QP_BACKENDS:
+            raise HwbcError(f"--backend: '{backend}' is not one of {', '.join(QP_BACKENDS)}")
+    except HwbcError as exc:
+        raise _bad_input(exc, debug) from None
+    params = dataclasses.replace(ControllerParams(), qp_backend=backend) if backend else None
+    result = run_bench(variants=tuple(variant) if variant else VARIANTS, ticks=ticks, params=params)
+    typer.echo(json.dumps(result, indent=2) if json_out else format_table(result))
+
+
 def main() -> None:
     try:
         app()
