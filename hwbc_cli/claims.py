@@ -3,8 +3,9 @@
 Each claim compares one statistic of one quantity between variants as a ratio
     ratio = stat(subject) / reference(stat(others))
 and holds when low <= ratio <= high. "Significantly smaller" is read as at most half
-(ratio <= 0.5), "better" as ratio < 1, "comparable"/"about equal" as within a factor 2, and
-"negligible compared to" as at most a fifth.
+(ratio <= 0.5), "better" as ratio < 1, "comparable" as within a factor 2, "about equal" ("almost
+the same performance", Sec. III) as within a factor 1.5 either way, and "negligible compared to"
+as at most a fifth.
 """
 
 from __future__ import annotations
@@ -37,14 +38,14 @@ CLAIMS: tuple[Claim, ...] = (
     Claim("com_rotation", "Int-over-CoM and HRO both better than CoM-over-Int (right hand)",
           "hand_r_pos_err", "rms", ("int_over_com", "hro"), ("com_over_int",), 0.0, 1.0),
     Claim("com_rotation", "Int-over-CoM about equal to HRO (experiment: difference not as evident as in simulation)",
-          "hand_r_pos_err", "rms", ("int_over_com",), ("hro",), 0.5, 2.0),
+          "hand_r_pos_err", "rms", ("int_over_com",), ("hro",), 2 / 3, 1.5),
     Claim("hand_step", "CoM-over-Int: CoM position error significantly smaller than the other two",
           "com_pos_err", "peak", ("com_over_int",), ("hro", "int_over_com"), 0.0, 0.5),
     Claim("hand_trajectory", "CoM-over-Int best in CoM position error",
           "com_pos_err", "rms", ("com_over_int",), ("hro", "int_over_com"), 0.0, 1.0),
     Claim("hand_trajectory", "CoM-frame orientation error about equal for all three",
           "com_rot_err", "rms", ("hro", "int_over_com", "com_over_int"), ("hro", "int_over_com", "com_over_int"),
-          0.0, 2.0),
+          0.0, 1.5),
     Claim("hand_loads", "HRO and Int-over-CoM: steady-state CoM error negligible compared to CoM-over-Int",
           "com_pos_err", "steady_state", ("hro", "int_over_com"), ("com_over_int",), 0.0, 0.2),
 )  # fmt: skip

@@ -1,0 +1,29 @@
+"""Run a folder of scenarios once per test module (all variants, two processes) and load the results."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+
+from hwbc_cli.compare import load_results
+from hwbc_cli.robot import robots_dir
+from hwbc_cli.runner import RunRecord, run_batch
+from hwbc_cli.scenario import load_scenarios
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def run_folder(folder: Path, out: Path) -> tuple[list[RunRecord], pd.DataFrame]:
+    scenarios = load_scenarios([folder], robots_dir())
+    records = run_batch([(s, v) for s in scenarios for v in s.variants], out, jobs=2)
+    summary, _ = load_results(out)
+    return records, summary
+
+
+def value(summary: pd.DataFrame, scenario: str, variant: str, quantity: str, stat: str) -> float:
+    row = summary[
+        (summary.scenario == scenario) & (summary.variant == variant) & (summary.quantity == quantity)
+    ]
+    assert len(row) == 1, (scenario, variant, quantity)
+    return float(row[stat].iloc[0])

@@ -1,0 +1,121 @@
+"""The paper's claims (DESIGN.md §2) on full-length runs of the five paper scenarios.
+
+Each threshold is written next to the value measured when it was set (2026-12-13, this repo's
+results/). Ratios keep a safety margin of roughly 2x from the measurement where the claim allows it;
+a claim the simulation does not show is asserted as the simulation shows it, with the reason
+(README, "Deviations from the paper").
+"""
+
+from __future__ import annotations
+
+import pandas as pd
+import pytest
+from claim_runs import ROOT, run_folder, value
+
+pytestmark = pytest.mark.slow
+
+VARIANTS = ("int_over_com", "com_over_int", "hro")
+# Drift guard: a fresh run must reproduce the committed results/ summaries. Runs are deterministic on
+# one machine (bit-identical); the tolerance allows other BLAS builds and solver round-off, and is far
+# below any behaviour change (a 10 % gain change moves these errors by several %).
+DRIFT_RTOL, DRIFT_ATOL = 1e-2, 1e-6
+
+
+@pytest.fixture(scope="module")
+def paper(tmp_path_factory):
+    records, summary = run_folder(ROOT / "scenarios", tmp_path_factory.mktemp("paper"))
+    return records, summary
+
+
+def v(summary, scenario, variant, quantity, stat):
+    return value(summary, scenario, variant, quantity, stat)
+
+
+def test_no_paper_run_falls(paper):
+    records, _ = paper
+    assert len(records) == 15
+    assert [(r.scenario, r.variant, r.status) for r in records if r.status != "ok"] == []
+
+
+def test_com_step_int_over_com_protects_the_hand(paper):
+    """Fig. 3: Int-over-CoM's hand errors are significantly smaller than HRO's and CoM-over-Int's."""
+    _, s = paper
+    for q, k_max in (("hand_r_pos_err", 0.2), ("hand_r_rot_err", 0.25)):  # measured 0.099, 0.114
+        ioc = v(s, "com_step", "int_over_com", q, "peak")
+        others = min(v(s, "com_step", x, q, "peak") for x in ("hro", "com_over_int"))
+        assert ioc / others < k_max, q
+    assert v(s, "com_step", "int_over_com", "hand_r_pos_err", "peak") < 2e-3  # measured 7.7e-4 m
+    assert v(s, "com_step", "hro", "hand_r_pos_err", "peak") < 1.5e-2  # measured 7.8e-3 m
+
+
+def test_com_step_com_over_int_a_bit_worse_than_hro(paper):
+    """Fig. 3: CoM-over-Int is worse than HRO, but comparable."""
+    _, s = paper
+    ratio = v(s, "com_step", "com_over_int", "hand_r_pos_err", "peak") / v(
+        s, "com_step", "hro", "hand_r_pos_err", "peak"
+    )
+    assert 1.0 < ratio < 1.5  # measured 1.08
+
+
+def test_com_rotation_com_over_int_worst_and_int_over_com_like_hro(paper):
+    """Fig. 4 (experiment, here with joint damping on the plant): Int-over-CoM ≈ HRO, both better than CoM-over-Int."""
+    _, s = paper
+    coi = v(s, "com_rotation", "com_over_int", "hand_r_pos_err", "rms")
+    ioc = v(s, "com_rotation", "int_over_com", "hand_r_pos_err", "rms")
+    hro = v(s, "com_rotation", "hro", "hand_r_pos_err", "rms")
+    assert max(ioc, hro) / coi < 0.97  # measured 0.907
+    assert 0.8 < ioc / hro < 1.25  # measured 1.01
+
+
+def test_hand_step_com_over_int_protects_the_com(paper):
+    """Fig. 5: CoM-over-Int shows a significantly smaller CoM error than the other two."""
+    _, s = paper
+    coi = v(s, "hand_step", "com_over_int", "com_pos_err", "peak")
+    others = min(v(s, "hand_step", x, "com_pos_err", "peak") for x in ("hro", "int_over_com"))
+    assert coi / others < 0.05  # measured 0.0079
+    assert others < 0.02  # measured 6.9e-3 m
+
+
+def test_hand_trajectory_com_over_int_best_in_com_position(paper):
+    """Fig. 6: CoM-over-Int performs best regarding the CoM position error."""
+    _, s = paper
+    coi = v(s, "hand_trajectory", "com_over_int", "com_pos_err", "rms")
+    others = min(v(s, "hand_trajectory", x, "com_pos_err", "rms") for x in ("hro", "int_over_com"))
+    assert coi / others < 0.5  # measured 0.228
+
+
+def test_hand_trajectory_orientation_is_not_equal_here(paper):
+    """Fig. 6 claims about equal CoM-frame orientation errors for all three, explained by joint
+    friction dominating the hands' inertial effect on the torso. With 2 N·m·s/rad of damping the
+    simulation still shows CoM-over-Int at about half the others' error (deviation, README). Asserted
+    as it is: CoM-over-Int smallest, HRO and Int-over-CoM within 10 % of each other."""
+    _, s = paper
+    coi = v(s, "hand_trajectory", "com_over_int", "com_rot_err", "rms")
+    ioc = v(s, "hand_trajectory", "int_over_com", "com_rot_err", "rms")
+    hro = v(s, "hand_trajectory", "hro", "com_rot_err", "rms")
+    assert 1.5 < min(ioc, hro) / coi < 2.5  # measured 1.93
+    assert 0.9 < ioc / hro < 1.1  # measured 1.03
+
+
+def test_hand_loads_only_com_over_int_has_a_steady_state_error(paper):
+    """Fig. 7: HRO and Int-over-CoM have negligible steady-state CoM error, CoM-over-Int a large one."""
+    _, s = paper
+    coi = v(s, "hand_loads", "com_over_int", "com_pos_err", "steady_state")
+    worst = max(v(s, "hand_loads", x, "com_pos_err", "steady_state") for x in ("hro", "int_over_com"))
+    assert worst / coi < 1e-3  # measured 6.8e-6
+    assert worst < 1e-4  # measured 3.1e-7 m
+    assert 0.02 < coi < 0.09  # measured 0.045 m
+    assert v(s, "hand_loads", "com_over_int", "com_rot_err", "steady_state") > 0.03  # measured 0.063 rad
+
+
+def test_fresh_run_reproduces_the_committed_results(paper):
+    """Drift guard: regenerating results/ is a deliberate act (make reproduce-figures, reviewed, committed)."""
+    _, fresh = paper
+    committed = pd.concat([pd.read_csv(p) for p in sorted((ROOT / "results").glob("*/summary.csv"))])
+    key = ["scenario", "variant", "quantity"]
+    merged = committed.merge(fresh, on=key, suffixes=("_ref", "_new"), how="outer", indicator=True)
+    assert (merged["_merge"] == "both").all(), merged[merged["_merge"] != "both"][key]
+    for stat in ("peak", "rms", "steady_state"):
+        ref, new = merged[f"{stat}_ref"], merged[f"{stat}_new"]
+        bad = merged[(new - ref).abs() > DRIFT_ATOL + DRIFT_RTOL * ref.abs()]
+        assert bad.empty, bad[[*key, f"{stat}_ref", f"{stat}_new"]].to_string()
