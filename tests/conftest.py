@@ -56,3 +56,14 @@ def mj_data(robot: Robot) -> mujoco.MjData:
 @pytest.fixture(scope="session")
 def pin_data(robot: Robot) -> pin.Data:
     return robot.model.createData()
+
+
+def yaml_paths(node, prefix=()):
+    """Every key path of a nested YAML document (dicts and lists), the document itself first."""
+    yield prefix
+    if isinstance(node, dict):
+        for k, v in node.items():
+            yield from yaml_paths(v, (*prefix, k))
+    elif isinstance(node, list):
+        for i, v in enumerate(node):
+            yield from yaml_paths(v, (*prefix, i))

@@ -24,6 +24,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
+from conftest import yaml_paths
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from test_cli import HWBC, ROOT, hwbc, short_scenario
@@ -189,21 +190,11 @@ def test_compare_on_missing_empty_or_damaged_folder_is_exit_2(tmp_path):
 BASE_DOC = yaml.safe_load((ROOT / "scenarios" / "com_step.yaml").read_text())
 
 
-def _paths(node, prefix=()):
-    yield prefix
-    if isinstance(node, dict):
-        for k, v in node.items():
-            yield from _paths(v, (*prefix, k))
-    elif isinstance(node, list):
-        for i, v in enumerate(node):
-            yield from _paths(v, (*prefix, i))
-
-
 @st.composite
 def mutated_scenarios(draw) -> str:
     doc = copy.deepcopy(BASE_DOC)
     for _ in range(draw(st.integers(1, 3))):
-        path = draw(st.sampled_from(list(_paths(doc))))
+        path = draw(st.sampled_from(list(yaml_paths(doc))))
         if not path:
             doc = draw(VALUES)
             continue

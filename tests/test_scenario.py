@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+from conftest import yaml_paths
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -331,16 +332,6 @@ VALUES = st.recursive(
 )
 
 
-def _paths(node, prefix=()):
-    yield prefix
-    if isinstance(node, dict):
-        for k, v in node.items():
-            yield from _paths(v, (*prefix, k))
-    elif isinstance(node, list):
-        for i, v in enumerate(node):
-            yield from _paths(v, (*prefix, i))
-
-
 def _load_text(text: str) -> None:
     """Load `text` as a scenario: it either loads or raises ScenarioError; anything else fails the test."""
     with tempfile.TemporaryDirectory() as d:
@@ -358,7 +349,7 @@ def _load_text(text: str) -> None:
 def test_fuzzed_scenarios_raise_only_scenario_error(data):
     doc = copy.deepcopy(VALID)
     for _ in range(data.draw(st.integers(1, 3))):
-        path = data.draw(st.sampled_from(list(_paths(doc))))
+        path = data.draw(st.sampled_from(list(yaml_paths(doc))))
         parent, key = doc, None
         for k in path:
             parent, key = (parent[key] if key is not None else parent), k
