@@ -255,7 +255,9 @@ def compare(
 
 @app.command()
 def bench(
-    variant: Annotated[list[str] | None, typer.Option(help="benchmark only this variant (repeatable)")] = None,
+    variant: Annotated[
+        list[str] | None, typer.Option(help="benchmark only this variant (repeatable)")
+    ] = None,
     ticks: Annotated[int, typer.Option(min=100, help="ticks per phase (standing, after a CoM step)")] = 5000,
     backend: Annotated[str | None, typer.Option(help="QP backend (default: the controller's)")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="print JSON instead of a table")] = False,

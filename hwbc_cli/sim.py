@@ -7,6 +7,7 @@ The controller never reads this module's data except through the state mapping (
 from __future__ import annotations
 
 import copy
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -49,6 +50,8 @@ class Plant:
         self.limits = FallLimits()
         self._sole_sites = [robot.site_ids[f] for f in robot.feet.values()]
         self._sole_bodies = [int(self.model.site_bodyid[s]) for s in self._sole_sites]
+        self._sole_names = list(zip(robot.feet.values(), self._sole_sites, strict=True))
+        self._cos_tilt_max = math.cos(self.limits.base_tilt)
         self._t0 = 0.0
         self._com_z0 = 0.0
 
@@ -123,20 +126,22 @@ class Plant:
         return out
 
     def fall_reason(self) -> str | None:
-        """Why the robot counts as fallen now, or None."""
+        """Why the robot counts as fallen now, or None. Called every tick: plain float arithmetic."""
         d = self.data
-        drop = self._com_z0 - float(d.subtree_com[0][2])
+        drop = self._com_z0 - float(d.subtree_com[0, 2])
         if drop > self.limits.com_drop:
             return f"CoM dropped {drop:.3f} m"
-        base = self.robot.state_map
-        R = base.base_rotation(d.qpos)
-        tilt = float(np.arccos(np.clip(R[2, 2], -1.0, 1.0)))
-        if tilt > self.limits.base_tilt:
-            return f"base tilted {np.degrees(tilt):.1f} deg"
-        for name, site in zip(self.robot.feet.values(), self._sole_sites, strict=True):
-            z = float(d.site_xpos[site][2])
-            if z > self.limits.foot_lift:
-                return f"foot {name} lifted {z:.3f} m"
-        if not np.all(np.isfinite(d.qpos)):
+        a = self.robot.state_map.free_qpos
+        w, x, y, z = (float(c) for c in d.qpos[a + 3 : a + 7])
+        cos_tilt = 1.0 - 2.0 * (x * x + y * y) / (w * w + x * x + y * y + z * z)  # R[2, 2] of the base
+        if not math.isfinite(cos_tilt) or cos_tilt < self._cos_tilt_max:
+            if not np.all(np.isfinite(d.qpos)):
+                return "simulation diverged (non-finite state)"
+            return f"base tilted {math.degrees(math.acos(max(-1.0, min(1.0, cos_tilt)))):.1f} deg"
+        for name, site in self._sole_names:
+            z_sole = float(d.site_xpos[site, 2])
+            if z_sole > self.limits.foot_lift:
+                return f"foot {name} lifted {z_sole:.3f} m"
+        if not math.isfinite(drop):
             return "simulation diverged (non-finite state)"
         return None
