@@ -100,6 +100,7 @@ class Controller:
         """τ for the state (q, v) (pinocchio) and the references. timing: seconds per part."""
         timing: dict[str, float] = {}
         t0 = time.perf_counter()
+        finite_state = bool(np.isfinite(q).all() and np.isfinite(v).all())
         d = dynamics.compute(self.robot, self.data, q, v, timing)
         t1 = time.perf_counter()
         K_h, D_h, L_h, B_h = self.hand_gains
@@ -129,18 +130,19 @@ class Controller:
             R_t = np.array([d.R[f].T for f in self.feet for _ in (0, 1)])  # (2ψ, 3, 3)
             G = (R_t @ J_bal.reshape(2 * len(self.feet), 3, -1)).reshape(nF, -1).T
             t3 = time.perf_counter()
-            if np.isfinite(G).all() and all(np.isfinite(x).all() for x in r.values()):
+            if finite_state:  # finite (q, v) give finite QP data; a singular Λ raises below
                 sol = self.tick_qp.solve(G, r, self.g_u)
             else:
-                self._complain("non-finite QP data (state or model)")
+                self._complain("non-finite state")
         except WrenchQPError as exc:
             self._complain(f"{exc}; using its clipped fallback")
             sol = exc.fallback
         except (np.linalg.LinAlgError, RuntimeError, ValueError) as exc:  # singular Λ, solver abort
             self._complain(f"wrench QP could not be solved ({type(exc).__name__}: {exc})")
         t4 = time.perf_counter()
-        if sol is not None and np.isfinite(sol.tau).all() and np.isfinite(tau_after).all():
-            tau, F_bal, status, relaxed = sol.tau + tau_after, sol.F_bal, sol.status, sol.relaxed
+        tau = sol.tau + tau_after if sol is not None else self._last_tau
+        if sol is not None and np.isfinite(tau).all():
+            F_bal, status, relaxed = sol.F_bal, sol.status, sol.relaxed
         else:
             if sol is not None:
                 self._complain("non-finite torque")
