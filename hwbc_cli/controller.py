@@ -7,6 +7,7 @@ wrench QP. References are given per tick as a `Reference`.
 from __future__ import annotations
 
 import logging
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -18,7 +19,7 @@ from . import dynamics
 from .hierarchy import get_variant, task_columns
 from .params import ControllerParams, com_damping
 from .robot import Robot
-from .tasks import cartesian_wrench, posture_torque
+from .tasks import posture_torque, wrench_floats
 from .wrench_qp import FixedWrenchQP, WrenchQP, WrenchQPError, WrenchSolution
 
 log = logging.getLogger(__name__)
@@ -85,6 +86,10 @@ class Controller:
         order = tuple(robot.frame_ids)
         self._stacked = order[:psi] == self.feet and order[psi : psi + len(self.hands)] == self.hands
         self._g = (float(g.K_pose), float(g.D_pose))
+        # The compliance gains as float lists (tasks.wrench_floats), converted once.
+        self._hand_lists = tuple(x.tolist() for x in self.hand_gains)
+        self._com_lists = tuple(x.tolist() for x in (self.K_c, self.D_c, self.L_c, self.B_c))
+        self._nF, self._nI = 6 * psi, 6 * len(self.hands)
 
     def capture_reference(self, q: np.ndarray) -> Reference:
         """The current poses as references (done after the robot has settled)."""
@@ -100,35 +105,37 @@ class Controller:
         """τ for the state (q, v) (pinocchio) and the references. timing: seconds per part."""
         timing: dict[str, float] = {}
         t0 = time.perf_counter()
-        finite_state = bool(np.isfinite(q).all() and np.isfinite(v).all())
+        # A sum of finite numbers is finite (short of overflow at ~1e308): one reduction per vector.
+        finite_state = math.isfinite(q.sum()) and math.isfinite(v.sum())
         d = dynamics.compute(self.robot, self.data, q, v, timing)
         t1 = time.perf_counter()
-        K_h, D_h, L_h, B_h = self.hand_gains
-        F_int = np.concatenate([
-            cartesian_wrench(d.p[h], d.R[h], d.twist[h], *ref.hands[h], K_h, D_h, L_h, B_h) for h in self.hands
-        ])  # fmt: skip
-        F_c = cartesian_wrench(
-            d.x_c, d.R_c, d.xi[:6], ref.x_c, ref.R_c, self.K_c, self.D_c, self.L_c, self.B_c
-        )
+        f_int: list[float] = []
+        for h in self.hands:
+            f_int += wrench_floats(d.p[h], d.R[h], d.twist[h], *ref.hands[h], self._hand_lists)
+        F_int = np.array(f_int)
+        F_c = np.array(wrench_floats(d.x_c, d.R_c, d.xi[:6], ref.x_c, ref.R_c, self._com_lists))
         tau_pose = posture_torque(q[7:], v[6:], ref.theta, *self._g)
         t2 = time.perf_counter()
-        nF = 6 * len(self.feet)
+        nF = self._nF
         if self._stacked:
-            J_bal, J_int = d.J_t_stack[:nF], d.J_t_stack[nF : nF + 6 * len(self.hands)]
+            J_bal, J_int = d.J_t_stack[:nF], d.J_t_stack[nF : nF + self._nI]
+            R_feet = d.R_stack[: len(self.feet)]
         else:
             J_bal = np.vstack([d.J_t[f] for f in self.feet])
             J_int = np.vstack([d.J_t[h] for h in self.hands])
+            R_feet = np.array([d.R[f] for f in self.feet])
         J = {"int": J_int, "com": self.J_c, "pose": self.J_pose}
         F = {"int": F_int, "com": F_c, "pose": tau_pose}
         sol: WrenchSolution | None = None
-        tau_after = np.zeros(len(self._last_tau))
+        tau_after: np.ndarray | None = None
         t3 = t2
         try:
             r, tau_after = task_columns(self.variant, J_bal, J, F, d.M_t_inv)
             # G = J_balᵀ diag(R_f, R_f, ...) for wrenches given in the sole frames (DESIGN.md §4):
             # each 3-row block of J_bal (linear, angular per foot) rotated into its sole frame.
-            R_t = np.array([d.R[f].T for f in self.feet for _ in (0, 1)])  # (2ψ, 3, 3)
-            G = (R_t @ J_bal.reshape(2 * len(self.feet), 3, -1)).reshape(nF, -1).T
+            # Broadcast: (ψ, 1, 3, 3) @ (ψ, 2, 3, 6+n), R_fᵀ applied to the linear and angular rows.
+            R_t = R_feet.transpose(0, 2, 1)[:, None]
+            G = (R_t @ J_bal.reshape(len(self.feet), 2, 3, -1)).reshape(nF, -1).T
             t3 = time.perf_counter()
             if finite_state:  # finite (q, v) give finite QP data; a singular Λ raises below
                 sol = self.tick_qp.solve(G, r, self.g_u)
@@ -140,8 +147,8 @@ class Controller:
         except (np.linalg.LinAlgError, RuntimeError, ValueError) as exc:  # singular Λ, solver abort
             self._complain(f"wrench QP could not be solved ({type(exc).__name__}: {exc})")
         t4 = time.perf_counter()
-        tau = sol.tau + tau_after if sol is not None else self._last_tau
-        if sol is not None and np.isfinite(tau).all():
+        tau = self._last_tau if sol is None or tau_after is None else sol.tau + tau_after
+        if sol is not None and math.isfinite(tau.sum()):
             F_bal, status, relaxed = sol.F_bal, sol.status, sol.relaxed
         else:
             if sol is not None:

@@ -44,6 +44,7 @@ class ComDynamics:
     J_t_stack: np.ndarray  # (6 · len(frames), 6+n): the J̃_k stacked
     model: pin.Model
     q: np.ndarray  # the configuration, for the quantities formed on first use
+    R_stack: np.ndarray  # (len(frames), 3, 3): the R[f] stacked in frames order (views share it)
 
     @cached_property
     def M(self) -> np.ndarray:
@@ -76,7 +77,8 @@ def com_transform(J_com: np.ndarray, R_base: np.ndarray) -> tuple[np.ndarray, np
     """T and T⁻¹ (closed form). J_com: (3, 6+n), R_base: base orientation in W.
 
     ẋ_c = A_l v_lin + A_a ω_b + A_θ θ̇ with A_l = R_base (the CoM moves rigidly with the base
-    translation, pinocchio's v_lin is in the base frame), so A_l⁻¹ = R_baseᵀ.
+    translation, pinocchio's v_lin is in the base frame), so A_l⁻¹ = R_baseᵀ. Both differ from I
+    only in their first six rows, which are the only ones written here.
     """
     eye = _identity(J_com.shape[1])
     T = eye.copy()
@@ -84,11 +86,23 @@ def com_transform(J_com: np.ndarray, R_base: np.ndarray) -> tuple[np.ndarray, np
     T[3:6, 3:6] = R_base
     T_inv = eye.copy()
     A_l_inv = R_base.T
-    T_inv[:3, :3] = A_l_inv
-    T_inv[:3, 3:] = -(A_l_inv @ J_com[:, 3:])  # −A_l⁻¹ [A_a A_θ]
-    T_inv[:3, 3:6] = T_inv[:3, 3:6] @ A_l_inv  # the base angular velocity is in W: ω_b = Rᵀ ω_c
+    top = T_inv[:3]
+    np.matmul(A_l_inv, J_com, out=top)
+    np.negative(top, out=top)  # −A_l⁻¹ [A_l A_a A_θ]; the A_l block is overwritten below
+    top[:, :3] = A_l_inv
+    top[:, 3:6] = top[:, 3:6] @ A_l_inv  # the base angular velocity is in W: ω_b = Rᵀ ω_c
     T_inv[3:6, 3:6] = A_l_inv
     return T, T_inv
+
+
+def com_inverse_inertia(T: np.ndarray, M_inv: np.ndarray) -> np.ndarray:
+    """M̃⁻¹ = T M⁻¹ Tᵀ. T differs from I only in its first six rows, so only the first six rows
+    and columns differ from M⁻¹: X = T₆ M⁻¹ (6 × (6+n)), rows 0..5 = X Tᵀ, columns 0..5 their transpose."""
+    X = T[:6] @ M_inv
+    M_t_inv = M_inv.copy()
+    M_t_inv[:6] = X @ T.T
+    M_t_inv[6:, :6] = M_t_inv[:6, 6:].T
+    return M_t_inv
 
 
 def compute(
@@ -107,23 +121,27 @@ def compute(
     x_c = data.com[0].copy()
     # pinocchio ≥ 3 fills both triangles of M⁻¹ (tests/test_fast_path.py checks it).
     M_inv = pin.computeMinverse(model, data, q)
-    names, fids = tuple(robot.frame_ids), tuple(robot.frame_ids.values())
-    J = np.concatenate([pin.getFrameJacobian(model, data, fid, LWA) for fid in fids])
-    H = np.array([data.oMf[fid].homogeneous for fid in fids])  # (k, 4, 4) oMf
+    frame_ids = robot.frame_ids
+    J = np.concatenate([pin.getFrameJacobian(model, data, fid, LWA) for fid in frame_ids.values()])
+    oMf = data.oMf
+    H = np.array([oMf[fid].homogeneous for fid in frame_ids.values()])  # (k, 4, 4) oMf
     R_base = data.oMi[1].rotation.copy()
     t1 = time.perf_counter()
 
     T, T_inv = com_transform(J_com, R_base)
-    M_t_inv = T @ M_inv @ T.T
+    M_t_inv = com_inverse_inertia(T, M_inv)
     J_t_stack = J @ T_inv
     twists = J @ v
+    names = tuple(frame_ids)
+    k = len(names)
+    R_stack = H[:, :3, :3]
     d = ComDynamics(
         x_c=x_c, R_c=R_base, xi=T @ v, T=T, T_inv=T_inv, M_t_inv=M_t_inv,
-        p={name: H[i, :3, 3] for i, name in enumerate(names)},
-        R={name: H[i, :3, :3] for i, name in enumerate(names)},
-        J_t={name: J_t_stack[6 * i : 6 * i + 6] for i, name in enumerate(names)},
-        twist={name: twists[6 * i : 6 * i + 6] for i, name in enumerate(names)},
-        frames=names, J_t_stack=J_t_stack, model=model, q=q.copy(),
+        p=dict(zip(names, H[:, :3, 3], strict=False)),
+        R=dict(zip(names, R_stack, strict=False)),
+        J_t=dict(zip(names, J_t_stack.reshape(k, 6, -1), strict=False)),
+        twist=dict(zip(names, twists.reshape(k, 6), strict=False)),
+        frames=names, J_t_stack=J_t_stack, model=model, q=q.copy(), R_stack=R_stack,
     )  # fmt: skip
     if timing is not None:
         timing["pinocchio"], timing["com_coords"] = t1 - t0, time.perf_counter() - t1

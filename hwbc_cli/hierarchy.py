@@ -15,9 +15,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as sla
+from scipy.linalg.blas import dtrsm as _trsm
 from scipy.linalg.lapack import dpotrf as _potrf
 from scipy.linalg.lapack import dpotrs as _potrs
-from scipy.linalg.lapack import dtrtrs as _trtrs
 
 from .errors import HwbcError
 from .params import VARIANTS
@@ -103,16 +103,18 @@ def task_columns(
     k2, k3 = variant.order
     J_all = np.concatenate([J_bal, J[k2], J[k3]])
     m_1, m_2 = len(J_bal), len(J_bal) + len(J[k2])  # rows of J_aug on levels 2 and 3
-    W = np.zeros((6 + n, 3))
+    W = np.empty((6 + n, 3))
     W[:, 0], W[:, 1] = w
+    W[:6, 2] = 0.0
     W[6:, 2] = F["pose"]  # J_poseᵀ τ_pose
     P = J_all @ M_t_inv
     L, info = _potrf(P @ J_all.T, lower=1, clean=0)
-    Z, info2 = _trtrs(L, P @ W, lower=1)
-    if info or info2:
+    if info:
         raise np.linalg.LinAlgError("J_aug M̃⁻¹ J_augᵀ is not positive definite")
+    # potrf succeeded, so L has a positive diagonal: plain triangular solves (trsm) suffice.
+    Z = _trsm(1.0, L, P @ W, lower=1)
     Z[m_1:, 0] = 0.0
     Z[m_2:, 1] = 0.0
-    Y, _ = _trtrs(L, Z, lower=1, trans=1)
+    Y = _trsm(1.0, L, Z, lower=1, trans_a=1, overwrite_b=1)
     R = W - J_all.T @ Y
     return {k2: R[:, 0], k3: R[:, 1], "pose": R[:, 2]}, np.zeros(n)

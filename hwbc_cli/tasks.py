@@ -73,26 +73,38 @@ def cartesian_wrench(
     twist = (ṗ, ω) in W axes (LOCAL_WORLD_ALIGNED). Written out on floats: on 3-vectors every numpy
     call costs more than the arithmetic (this runs three times per controller tick).
     """
+    gains = (K.tolist(), D.tolist(), L.tolist(), B.tolist())
+    return np.array(wrench_floats(p, R, twist, p_d, R_d, gains))
+
+
+def wrench_floats(
+    p: np.ndarray,
+    R: np.ndarray,
+    twist: np.ndarray,
+    p_d: np.ndarray,
+    R_d: np.ndarray,
+    gains: tuple[list[float], list[float], list[float], list[float]],
+) -> list[float]:
+    """`cartesian_wrench` as 6 floats, the gains (K, D, L, B) given as lists (the controller keeps them)."""
     r = R.tolist()
-    e = (R_d.T @ R).tolist()
-    x, y, z, eta = _quat_of(e)
-    l_x, l_y, l_z = L.tolist()
+    x, y, z, eta = _quat_of((R_d.T @ R).tolist())
+    K_l, D_l, (l_x, l_y, l_z), B_l = gains
     a, b, c = l_x * x, l_y * y, l_z * z  # L ε
-    m = [2.0 * (eta * a - y * c + z * b), 2.0 * (eta * b - z * a + x * c), 2.0 * (eta * c - x * b + y * a)]
     v_x, v_y, v_z, w_x, w_y, w_z = twist.tolist()
-    B_l = B.tolist()
-    for i in range(3):  # m_b + B Rᵀ ω
-        m[i] += B_l[i] * (r[0][i] * w_x + r[1][i] * w_y + r[2][i] * w_z)
-    dp = (p - p_d).tolist()
-    K_l, D_l = K.tolist(), D.tolist()
-    return np.array([
-        K_l[0] * dp[0] + D_l[0] * v_x,
-        K_l[1] * dp[1] + D_l[1] * v_y,
-        K_l[2] * dp[2] + D_l[2] * v_z,
-        r[0][0] * m[0] + r[0][1] * m[1] + r[0][2] * m[2],
-        r[1][0] * m[0] + r[1][1] * m[1] + r[1][2] * m[2],
-        r[2][0] * m[0] + r[2][1] * m[1] + r[2][2] * m[2],
-    ])  # fmt: skip
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = r
+    m_0 = 2.0 * (eta * a - y * c + z * b) + B_l[0] * (r00 * w_x + r10 * w_y + r20 * w_z)  # m_b + B Rᵀ ω
+    m_1 = 2.0 * (eta * b - z * a + x * c) + B_l[1] * (r01 * w_x + r11 * w_y + r21 * w_z)
+    m_2 = 2.0 * (eta * c - x * b + y * a) + B_l[2] * (r02 * w_x + r12 * w_y + r22 * w_z)
+    p_x, p_y, p_z = p.tolist()
+    d_x, d_y, d_z = p_d.tolist()
+    return [
+        K_l[0] * (p_x - d_x) + D_l[0] * v_x,
+        K_l[1] * (p_y - d_y) + D_l[1] * v_y,
+        K_l[2] * (p_z - d_z) + D_l[2] * v_z,
+        r00 * m_0 + r01 * m_1 + r02 * m_2,
+        r10 * m_0 + r11 * m_1 + r12 * m_2,
+        r20 * m_0 + r21 * m_1 + r22 * m_2,
+    ]
 
 
 def posture_torque(

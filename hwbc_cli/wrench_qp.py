@@ -454,15 +454,17 @@ class FixedWrenchQP:
             r_sum += r_k
         A_G = G / self.D
         rn = np.abs(A_G).max(axis=1)
-        rn[rn == 0] = 1.0
+        if not rn.all():  # an all-zero row keeps the scale 1 (rare: test once, fix if needed)
+            rn[rn == 0] = 1.0
         nG = self.nG
-        A = self.A
-        np.divide(A_G, rn[:, None], out=A[:nG])
-        Az_d = A[:nG] @ self.z_d
+        A_top = self.A[:nG]
+        np.divide(A_G, rn[:, None], out=A_top)
+        Az_d = A_top @ self.z_d
         c = -r_sum  # bounds of eq. (11) and (16) before scaling: g_u - r_u, ±tau_max - r_l
         c[:6] += g_u
         np.subtract((c + self.lo_off) / rn, Az_d, out=self.lb[:nG])
         np.subtract((c + self.hi_off) / rn, Az_d, out=self.ub[:nG])
+        A = self.A
         t1 = time.perf_counter()
         z = self._solve_hard()
         t2 = time.perf_counter()
@@ -470,9 +472,11 @@ class FixedWrenchQP:
         if z is not None:
             Az = A @ z
             viol = np.maximum(self.lb - Az, Az - self.ub).max()  # NaN (non-finite z) fails the test
-            if viol <= FEAS_TOL * max(1.0, np.abs(z + self.z_d).max()):
-                F_bal = (z + self.z_d) / self.D
-                Xi_F = G @ F_bal + r_sum
+            x = z + self.z_d  # the scaled F_bal
+            if viol <= FEAS_TOL * max(1.0, np.abs(x).max()):
+                F_bal = x / self.D
+                Xi_F = G @ F_bal
+                Xi_F += r_sum
                 return WrenchSolution(
                     F_bal=F_bal, tau=-Xi_F[6:], status="optimal", relaxed=(),
                     alpha=dict.fromkeys(self.qp.tasks, 1.0), solve_time_s=t2 - t0,
