@@ -127,9 +127,9 @@ def run(
     """Run scenarios in MuJoCo; write time series, run.json, summary.csv and figures."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
+    from .batch import run_batch
     from .hierarchy import get_variant
     from .robot import available_robots, robots_dir
-    from .runner import run_batch
     from .scenario import check_robot
 
     _logging(debug)

@@ -45,15 +45,14 @@ Every problem is a ScenarioError ``file:line: field.path: what is wrong (what is
 
 from __future__ import annotations
 
-import math
 import re
 from collections.abc import Iterable, Sequence
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any
 
 import yaml
-from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
+from yaml.nodes import MappingNode, Node, ScalarNode
 
 from hwbc_cli.errors import ScenarioError
 from hwbc_cli.metrics import QUANTITIES
@@ -63,11 +62,10 @@ from hwbc_cli.params import (
     QP_BACKENDS,
     SOFT_TASKS,
     VARIANTS,
-    ContactParams,
     ControllerParams,
-    Gains,
     PlantParams,
 )
+from hwbc_cli.yamlnodes import NodeReader, compose_file, join, show
 
 MAX_BYTES = 1_000_000
 MAX_GAIN = 1.0e6  # a gain (or soft-constraint weight base) above this is a typo, not an experiment
@@ -101,8 +99,6 @@ _TRAJ_KEYS = {
     ("ramped_sine", True): (("axis", "amplitude_deg", *_SINE_TIMING), ("start", "phase_deg")),
 }
 _NAME_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_-]{0,63}\Z")
-_PLAIN_NUMBER_RE = re.compile(r"[-+]?(\d[\d_]*\.?\d*|\.\d+)([eE][-+]?\d+)?\Z")
-_TAG = "tag:yaml.org,2002:"
 
 Vec3 = tuple[float, float, float]
 
@@ -187,34 +183,7 @@ class Scenario:
 def load_scenario(path: str | Path, robots_dir: str | Path = Path("robots")) -> Scenario:
     """Read and validate one scenario file; every problem is a ScenarioError naming file, line and field."""
     path, file = Path(path), str(path)
-    try:
-        size = path.stat().st_size
-        if not path.is_file():
-            raise ScenarioError(f"{file}: not a file")
-        if size > MAX_BYTES:
-            raise ScenarioError(f"{file}: {size} bytes is more than the {MAX_BYTES} bytes allowed")
-        text = path.read_bytes().decode("utf-8")
-    except FileNotFoundError:
-        raise ScenarioError(f"{file}: no such file") from None
-    except UnicodeDecodeError as e:
-        raise ScenarioError(f"{file}: not UTF-8 text ({e.reason} at byte {e.start})") from None
-    except OSError as e:
-        raise ScenarioError(f"{file}: cannot read: {e.strerror or e}") from None
-    try:
-        root = yaml.compose(text, Loader=yaml.SafeLoader)
-    except yaml.MarkedYAMLError as e:
-        mark = e.problem_mark or e.context_mark
-        line = f"{mark.line + 1}:" if mark is not None else ""
-        what = "; ".join(x for x in (e.context, e.problem) if x)
-        raise ScenarioError(f"{file}:{line} invalid YAML: {what}") from None
-    except yaml.reader.ReaderError as e:
-        at = text[: e.position].count("\n") + 1
-        msg = f"{file}:{at}: invalid YAML: character #x{e.character:04x} is not allowed"
-        raise ScenarioError(msg) from None
-    except yaml.YAMLError as e:
-        raise ScenarioError(f"{file}: invalid YAML: {e}") from None
-    except RecursionError:
-        raise ScenarioError(f"{file}: invalid YAML: nested too deeply") from None
+    root = compose_file(path, file, MAX_BYTES)
     if root is None:
         raise ScenarioError(f"{file}:1: (top level): the file is empty; expected keys {', '.join(_TOP_KEYS)}")
     return _Reader(file, Path(robots_dir)).scenario(root, path)
@@ -277,127 +246,12 @@ def _plain(v: Any) -> Any:
     return v
 
 
-def _join(path: str, key: str | int) -> str:
-    if isinstance(key, int):
-        return f"{path}[{key}]"
-    return f"{path}.{key}" if path else key
-
-
-def _show(node: Node) -> str:
-    """How a node looks in an error message."""
-    if isinstance(node, MappingNode):
-        return "a mapping"
-    if isinstance(node, SequenceNode):
-        return "a list"
-    text = node.value if len(node.value) <= 40 else node.value[:37] + "..."
-    kind = node.tag.removeprefix(_TAG)
-    names = {"null": "null", "bool": "a boolean", "int": "an integer", "float": "a number", "str": "a string"}
-    return f"{names.get(kind, 'a value tagged ' + node.tag)} {text!r}" if kind != "null" else "null"
-
-
-class _Reader:
-    """Walks the composed node tree; every node keeps its line for the error message."""
+class _Reader(NodeReader):
+    """Walks the composed node tree of a scenario file; every node keeps its line for the error message."""
 
     def __init__(self, file: str, robots_dir: Path) -> None:
-        self.file, self.robots_dir = file, robots_dir
-
-    def fail(self, node: Node, path: str, msg: str) -> NoReturn:
-        raise ScenarioError(f"{self.file}:{node.start_mark.line + 1}: {path or '(top level)'}: {msg}")
-
-    # -- typed leaves --------------------------------------------------------------------------------------
-    def mapping(
-        self, node: Node, path: str, allowed: Sequence[str], required: Sequence[str] = (), what: str = "key"
-    ) -> dict[str, Node]:
-        if not isinstance(node, MappingNode):
-            self.fail(node, path, f"expected a mapping with keys {', '.join(allowed)}, got {_show(node)}")
-        out: dict[str, Node] = {}
-        for k, v in node.value:
-            if not (isinstance(k, ScalarNode) and k.tag == _TAG + "str"):
-                self.fail(k, path, f"keys must be plain strings ({', '.join(allowed)}), got {_show(k)}")
-            if k.value not in allowed:
-                self.fail(k, _join(path, k.value), f"unknown {what}; allowed: {', '.join(allowed)}")
-            if k.value in out:
-                self.fail(k, _join(path, k.value), "duplicate key")
-            out[k.value] = v
-        for key in required:
-            if key not in out:
-                self.fail(node, _join(path, key), f"required {what} missing")
-        return out
-
-    def number(
-        self, node: Node, path: str, low: float | None = None, strict: bool = False, high: float | None = None
-    ) -> float:
-        """A finite float; with `low`, value >= low (or > low if strict); with `high`, value <= high."""
-        value = math.nan
-        if isinstance(node, ScalarNode) and node.tag in (_TAG + "int", _TAG + "float"):
-            try:
-                value = float(yaml.constructor.SafeConstructor().construct_object(node))
-            except (ValueError, OverflowError, TypeError, yaml.YAMLError):
-                self.fail(node, path, f"{_show(node)} is not a usable number")
-        elif (
-            isinstance(node, ScalarNode)
-            and node.tag == _TAG + "str"
-            and node.style is None
-            and _PLAIN_NUMBER_RE.match(node.value)
-        ):
-            value = float(node.value)
-        else:
-            self.fail(node, path, f"expected a number, got {_show(node)}")
-        if not math.isfinite(value):
-            self.fail(node, path, f"{node.value!r} must be a finite number")
-        if low is not None and (value < low or (strict and value == low)):
-            self.fail(node, path, f"{value:g} must be {'>' if strict else '>='} {low:g}")
-        if high is not None and value > high:
-            self.fail(node, path, f"{value:g} must be <= {high:g}")
-        return value
-
-    def string(self, node: Node, path: str, choices: Sequence[str] | None = None) -> str:
-        allowed = f" (one of {', '.join(choices)})" if choices is not None else ""
-        if not (isinstance(node, ScalarNode) and node.tag == _TAG + "str"):
-            self.fail(node, path, f"expected a string{allowed}, got {_show(node)}")
-        if choices is not None and node.value not in choices:
-            shown = node.value if len(node.value) <= 40 else node.value[:37] + "..."
-            self.fail(node, path, f"{shown!r} is not one of {', '.join(choices) or '(none available)'}")
-        return node.value
-
-    def sequence(self, node: Node, path: str, what: str) -> list[Node]:
-        if not isinstance(node, SequenceNode):
-            self.fail(node, path, f"expected a list of {what}, got {_show(node)}")
-        return node.value
-
-    def names(self, node: Node, path: str, choices: Sequence[str]) -> tuple[str, ...]:
-        """A non-empty list of distinct names from `choices`."""
-        items = self.sequence(node, path, f"names from {', '.join(choices)}")
-        if not items:
-            self.fail(node, path, f"must not be empty; choose from {', '.join(choices)}")
-        out: list[str] = []
-        for i, item in enumerate(items):
-            name = self.string(item, _join(path, i), choices)
-            if name in out:
-                self.fail(item, _join(path, i), f"{name!r} is listed twice")
-            out.append(name)
-        return tuple(out)
-
-    def vector(
-        self,
-        node: Node,
-        path: str,
-        n: int,
-        low: float | None = None,
-        strict: bool = False,
-        unit: bool = False,
-        high: float | None = None,
-    ) -> tuple[float, ...]:
-        items = self.sequence(node, path, f"{n} numbers")
-        if len(items) != n:
-            self.fail(node, path, f"expected {n} numbers, got {len(items)}")
-        v = tuple(self.number(x, _join(path, i), low, strict, high) for i, x in enumerate(items))
-        if unit:
-            norm = math.sqrt(sum(x * x for x in v))
-            if norm < 1e-9:
-                self.fail(node, path, "must be a non-zero vector")
-            v = tuple(x / norm for x in v)
-        return v
+        super().__init__(file)
+        self.robots_dir = robots_dir
 
     # -- sections ------------------------------------------------------------------------------------------
     def scenario(self, root: Node, path: Path) -> Scenario:
@@ -425,11 +279,11 @@ class _Reader:
         refs = {f: Reference() for f in frames}
         if "references" in top:
             for frame, node in self.mapping(top["references"], "references", frames, what="frame").items():
-                p = _join("references", frame)
+                p = join("references", frame)
                 entry = self.mapping(node, p, ("position", "orientation"))
                 refs[frame] = Reference(
                     *(
-                        self.trajectory(entry[k], _join(p, k), k == "orientation", duration)
+                        self.trajectory(entry[k], join(p, k), k == "orientation", duration)
                         if k in entry
                         else TrajectorySpec()
                         for k in ("position", "orientation")
@@ -482,16 +336,16 @@ class _Reader:
     def trajectory(self, node: Node, path: str, rotational: bool, duration: float) -> TrajectorySpec:
         kinds = ", ".join(TRAJECTORY_KINDS)
         if not isinstance(node, MappingNode):
-            self.fail(node, path, f"expected a mapping with kind: {kinds}; got {_show(node)}")
+            self.fail(node, path, f"expected a mapping with kind: {kinds}; got {show(node)}")
         kind_node = next((v for k, v in node.value if isinstance(k, ScalarNode) and k.value == "kind"), None)
         if kind_node is None:
-            self.fail(node, _join(path, "kind"), f"required key missing (one of {kinds})")
-        kind = self.string(kind_node, _join(path, "kind"), TRAJECTORY_KINDS)
+            self.fail(node, join(path, "kind"), f"required key missing (one of {kinds})")
+        kind = self.string(kind_node, join(path, "kind"), TRAJECTORY_KINDS)
         required, optional = _TRAJ_KEYS[(kind, rotational)]
         entries = self.mapping(node, path, ("kind", *required, *optional), required)
         values: dict[str, Any] = {"start": 0.0, "phase_deg": 0.0} if kind == "ramped_sine" else {}
         for key, v in entries.items():
-            p = _join(path, key)
+            p = join(path, key)
             if key in ("time", "start"):
                 values[key] = self.number(v, p, 0.0)
                 if values[key] >= duration:
@@ -513,16 +367,16 @@ class _Reader:
     def loads(self, node: Node, hands: Sequence[str], duration: float) -> tuple[Load, ...]:
         out = []
         for i, item in enumerate(self.sequence(node, "loads", "{frame, mass, onset} mappings")):
-            p = _join("loads", i)
+            p = join("loads", i)
             entry = self.mapping(item, p, ("frame", "mass", "onset"), ("frame", "mass"))
-            po = _join(p, "onset")
+            po = join(p, "onset")
             onset = self.number(entry["onset"], po, 0.0) if "onset" in entry else 0.0
             if onset >= duration:
                 self.fail(entry["onset"], po, f"{onset:g} s is not before the end ({duration:g} s)")
             out.append(
                 Load(
-                    frame=self.string(entry["frame"], _join(p, "frame"), hands),
-                    mass=self.number(entry["mass"], _join(p, "mass"), 0.0, strict=True),
+                    frame=self.string(entry["frame"], join(p, "frame"), hands),
+                    mass=self.number(entry["mass"], join(p, "mass"), 0.0, strict=True),
                     onset=onset,
                 )
             )
@@ -534,7 +388,7 @@ class _Reader:
         defaults = ControllerParams()
         changes: dict[str, Any] = {}
         for key, v in entries.items():
-            p = _join("controller", key)
+            p = join("controller", key)
             if key in _CHOICES:
                 changes[key] = self.string(v, p, _CHOICES[key])
             elif key == "soft_order":
@@ -549,22 +403,3 @@ class _Reader:
             elif key == "contact":
                 changes[key] = self.overrides(v, p, defaults.contact, lambda f: f != "f_min")
         return replace(defaults, **changes)
-
-    def overrides(
-        self,
-        node: Node,
-        path: str,
-        base: Gains | ContactParams | PlantParams,
-        strict: Any,
-        high: float | None = None,
-    ) -> Any:
-        """replace(base, ...) with values shaped like base's fields, all >= 0 (> 0 if strict(name)), <= high."""
-        names = [f.name for f in fields(base)]
-        changes: dict[str, Any] = {}
-        for key, v in self.mapping(node, path, names).items():
-            default = getattr(base, key)
-            if isinstance(default, tuple):
-                changes[key] = self.vector(v, _join(path, key), len(default), 0.0, strict(key), high=high)
-            else:
-                changes[key] = self.number(v, _join(path, key), 0.0, strict(key), high)
-        return replace(base, **changes)

@@ -17,24 +17,26 @@ constraint row is normalized to unit inf-norm: the raw QP mixes forces ~1e3 N wi
 
 from __future__ import annotations
 
-import ctypes
-import io
 import logging
 import os
-import sys
 import time
-from contextlib import contextmanager, redirect_stdout
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-import casadi as ca
-import clarabel
-import daqp
 import numpy as np
-import scipy.sparse as sp
 
 from hwbc_cli.errors import QPError
 from hwbc_cli.params import FRICTION_MODELS, QP_BACKENDS, ControllerParams
+from hwbc_cli.qp_backends import (
+    DAQP_EQ,
+    CasadiBuffer,
+    DaqpWarm,
+    clarabel_settings,
+    qpoases_conic,
+    solve_clarabel,
+    solve_daqp,
+)
+from hwbc_cli.qp_backends import DAQP_SETTINGS as DAQP_SETTINGS  # re-exported: it was defined here
 
 log = logging.getLogger(__name__)
 
@@ -42,11 +44,6 @@ ROWS_PER_CONTACT = {"pyramid": 9, "cone": 5}  # f_z >= f_min, [4 pyramid rows], 
 FEAS_TOL = 1e-6  # accepted violation of a normalized constraint row, relative to max(1, |z|_inf)
 _STAGES = ("hard", "soft", "fallback")
 FALLBACK_REG = 1e-2  # fallback step 1: regularization of F_bal (weight Q) and alpha (weight 1)
-# DAQP: the primal tolerance is absolute on the normalized rows; its default 1e-6 lets an inequality
-# be violated by that much before it is activated, which moved F_bal by ~1e-7 relative. Dual
-# tolerance stays at its default (1e-12).
-DAQP_SETTINGS = {"primal_tol": 1e-9}
-_DAQP_EQ = 5  # sense flag: equality (immutable + active)
 
 
 @dataclass(frozen=True, eq=False)
@@ -127,58 +124,6 @@ class WrenchQPError(QPError):
         self.problem.save(path)
 
 
-@contextmanager
-def _quiet_stdout():
-    """qpOASES prints its copyright banner when constructed, whatever printLevel says. casadi routes
-    it through Python's sys.stdout when that is replaced (pytest), else through C stdio on fd 1."""
-    sys.stdout.flush()
-    saved = os.dup(1)
-    with open(os.devnull, "w") as devnull, redirect_stdout(io.StringIO()):
-        os.dup2(devnull.fileno(), 1)
-        try:
-            yield
-        finally:
-            ctypes.CDLL(None).fflush(None)  # C stdio buffers the banner when stdout is not a tty
-            os.dup2(saved, 1)
-            os.close(saved)
-
-
-class _CasadiBuffer:
-    """A casadi conic called through `Function.buffer()`: the arguments live in fixed numpy arrays in
-    casadi's column-major layout, which skips the per-call conversion of every numpy argument
-    (~50 µs each through the normal call, DESIGN.md §8). `A` is a (m, nx) view into argument "a"."""
-
-    def __init__(self, fn: ca.Function, nx: int, m: int) -> None:
-        self.fn = fn
-        with _quiet_stdout():  # each buffer has its own qpOASES instance, and its own banner
-            self._buf, self._eval = fn.buffer()
-        self.arg = {name: np.zeros(fn.sparsity_in(i).nnz()) for i, name in enumerate(fn.name_in())}
-        self.res = {name: np.zeros(fn.sparsity_out(i).nnz()) for i, name in enumerate(fn.name_out())}
-        buf: Any = self._buf  # casadi's stubs want a size argument that the binding rejects
-        for i, name in enumerate(fn.name_in()):
-            if self.arg[name].size:
-                buf.set_arg(i, self.arg[name].data)
-        for i, name in enumerate(fn.name_out()):
-            if self.res[name].size:
-                buf.set_res(i, self.res[name].data)
-        self.arg["h"][:] = np.eye(nx).ravel()  # the scaled cost is 1/2 |u|^2
-        self.A = self.arg["a"].reshape(nx, m).T
-        self.lb, self.ub, self.lbx, self.ubx = (self.arg[k] for k in ("lba", "uba", "lbx", "ubx"))
-
-    def solve(self) -> np.ndarray | None:
-        self._eval()
-        return self.res["x"].copy() if self._buf.stats()["success"] else None
-
-
-def _qpoases_conic(name: str, nx: int, m: int) -> ca.Function:
-    opts: dict[str, Any] = {"printLevel": "none", "error_on_fail": False, "hessian_type": "posdef"}
-    sparsity = {"h": ca.Sparsity.dense(nx, nx), "a": ca.Sparsity.dense(m, nx)}
-    with _quiet_stdout():
-        qp = ca.conic(name, "qpoases", sparsity, opts)
-        qp(h=np.eye(nx), g=np.zeros(nx), a=np.zeros((m, nx)), lba=-1.0, uba=1.0)  # banner, again
-    return qp
-
-
 def contact_rows(p: WrenchProblem, friction: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Linear rows of eq. (13)-(15) per contact in the sole frame: lb <= C F_bal <= ub."""
     k = ROWS_PER_CONTACT[friction]
@@ -233,21 +178,14 @@ class WrenchQP:
         self.w_soft = np.array([base * 100.0 ** soft_order.index(t) for t in self.tasks])
         self.sizes = {"hard": (0, 0), "soft": (len(self.tasks), 0), "fallback": (len(self.tasks), 6)}
         self.n_rows = 6 + ROWS_PER_CONTACT[friction] * n_contacts + n_joints  # rows of A
-        self._buffers: dict[str, _CasadiBuffer] = {}
+        self._buffers: dict[str, CasadiBuffer] = {}
         if backend == "qpoases":
             m = self.n_rows
             for stage in _STAGES:
                 nx = 6 * n_contacts + sum(self.sizes[stage])
-                self._buffers[stage] = _CasadiBuffer(_qpoases_conic(f"wrench_{stage}", nx, m), nx, m)
+                self._buffers[stage] = CasadiBuffer(qpoases_conic(f"wrench_{stage}", nx, m), nx, m)
         elif backend == "clarabel":
-            s = clarabel.DefaultSettings()
-            s.verbose, s.presolve_enable = False, False
-            # Tight on purpose: the soft stage carries weights up to 1e8 next to Q = 1e-3, and at 1e-10
-            # F_bal differed from qpOASES by 1e-4 (relative) there; all tested problems still reach Solved.
-            s.tol_gap_abs = s.tol_gap_rel = s.tol_feas = 1e-14
-            s.tol_ktratio = 1e-12
-            s.tol_infeas_abs = s.tol_infeas_rel = 1e-9
-            self._settings = s
+            self._settings = clarabel_settings()
 
     def _assemble(self, p: WrenchProblem, stage: str):
         """Scaled, shifted stage QP: min 1/2 |u|^2, lb <= A u <= ub, lbz <= u <= ubz; x = (u + z_d) / D."""
@@ -280,39 +218,9 @@ class WrenchQP:
         b.lb[:], b.ub[:], b.lbx[:], b.ubx[:] = lb, ub, lbz, ubz
         return b.solve()
 
-    def _solve_daqp(self, A, lb, ub, lbz, ubz) -> np.ndarray | None:
-        nx = A.shape[1]
-        sense = np.zeros(nx + len(lb), dtype=np.int32)
-        sense[nx:][lb == ub] = _DAQP_EQ
-        bu, bl = np.concatenate([ubz, ub]), np.concatenate([lbz, lb])
-        x, _, flag, _ = daqp.solve(
-            np.eye(nx), np.zeros(nx), np.ascontiguousarray(A), bu, bl, sense, **DAQP_SETTINGS
-        )
-        return np.asarray(x) if flag == 1 else None
-
     def _solve_clarabel(self, p, A, lb, ub, lbz, ubz, z_d, D) -> np.ndarray | None:
-        nx, eq = len(z_d), np.flatnonzero(lb == ub)
-        up, lo = np.flatnonzero(np.isfinite(ub) & (lb != ub)), np.flatnonzero(np.isfinite(lb) & (lb != ub))
-        I = np.eye(nx)
-        bu, bl = np.flatnonzero(np.isfinite(ubz)), np.flatnonzero(np.isfinite(lbz))
-        blocks = [A[eq], A[up], -A[lo], I[bu], -I[bl]]
-        b = [lb[eq], ub[up], -lb[lo], ubz[bu], -lbz[bl]]
-        n_nonneg = len(up) + len(lo) + len(bu) + len(bl)
-        cones = [clarabel.ZeroConeT(len(eq)), clarabel.NonnegativeConeT(n_nonneg)]
-        if self.friction == "cone":  # eq. (14) exactly: s = (mu f_z, f_x, f_y) in SOC
-            for i in range(self.psi):
-                S = np.zeros((3, nx))
-                S[0, 6 * i + 2], S[1, 6 * i], S[2, 6 * i + 1] = p.mu[i], 1.0, 1.0
-                blocks.append(-S / D)
-                b.append(S @ (z_d / D))
-                cones.append(clarabel.SecondOrderConeT(3))
-        P = sp.identity(nx, format="csc")
-        solver = clarabel.DefaultSolver(
-            P, np.zeros(nx), sp.csc_matrix(np.vstack(blocks)), np.concatenate(b), cones, self._settings
-        )
-        sol = solver.solve()
-        ok = sol.status in (clarabel.SolverStatus.Solved, clarabel.SolverStatus.AlmostSolved)
-        return np.asarray(sol.x) if ok else None
+        mu = p.mu if self.friction == "cone" else None
+        return solve_clarabel(A, lb, ub, lbz, ubz, z_d, D, self._settings, mu)
 
     def _feasible(self, p, z, A, lb, ub, lbz, ubz, z_d, D) -> bool:
         if z is None or not np.all(np.isfinite(z)):
@@ -351,7 +259,7 @@ class WrenchQP:
         if self.backend == "qpoases":
             z = self._solve_qpoases(stage, A, lb, ub, lbz, ubz)
         elif self.backend == "daqp":
-            z = self._solve_daqp(A, lb, ub, lbz, ubz)
+            z = solve_daqp(A, lb, ub, lbz, ubz)
         else:
             z = self._solve_clarabel(p, A, lb, ub, lbz, ubz, z_d, D)
         return (z + z_d) / D if self._feasible(p, z, A, lb, ub, lbz, ubz, z_d, D) else None
@@ -414,34 +322,23 @@ class FixedWrenchQP:
         self.lo_off = np.concatenate([np.zeros(6), -self.tau_max])  # eq. (11) rows, then eq. (16)
         self.hi_off = np.concatenate([np.zeros(6), self.tau_max])
         if qp.backend == "qpoases":
-            self._buf = _CasadiBuffer(_qpoases_conic("wrench_tick", nx, m), nx, m)
+            self._buf = CasadiBuffer(qpoases_conic("wrench_tick", nx, m), nx, m)
             self.A, self.lb, self.ub = self._buf.A, self._buf.lb, self._buf.ub
             self._buf.lbx[:], self._buf.ubx[:] = -np.inf, np.inf
         else:
             self.A, self.lb, self.ub = np.zeros((m, nx)), np.zeros(m), np.zeros(m)
         self.A[nG:], self.lb[nG:], self.ub[nG:] = C, lbC / rnC - Cz_d, ubC / rnC - Cz_d
         self._dummy = dummy  # the constants as a problem (clarabel's cone rows read mu from it)
-        self._daqp: daqp.Model | None = None
-        self._sense = np.zeros(m, dtype=np.int32)
-        self._sense[:6] = _DAQP_EQ
+        sense = np.zeros(m, dtype=np.int32)
+        sense[:6] = DAQP_EQ
+        self._daqp = DaqpWarm(sense)
         self.t_build = self.t_solve = 0.0
 
     def _solve_hard(self) -> np.ndarray | None:
         if self.qp.backend == "qpoases":
             return self._buf.solve()
         if self.qp.backend == "daqp":
-            if self._daqp is None:
-                self._daqp = daqp.Model()
-                nx = self.A.shape[1]
-                self._daqp.setup(np.eye(nx), np.zeros(nx), self.A, self.ub, self.lb, self._sense.copy())
-                self._daqp.settings = DAQP_SETTINGS
-            else:  # keeps the previous active set: the warm start
-                self._daqp.update(A=self.A, bupper=self.ub, blower=self.lb)
-            x, _, flag, _ = self._daqp.solve()
-            if flag != 1:
-                self._daqp = None  # start the next tick cold
-                return None
-            return np.asarray(x)
+            return self._daqp.solve(self.A, self.lb, self.ub)
         inf = np.full(self.A.shape[1], np.inf)
         return self.qp._solve_clarabel(self._dummy, self.A, self.lb, self.ub, -inf, inf, self.z_d, self.D)
 

@@ -6,9 +6,10 @@ from pathlib import Path
 
 import pandas as pd
 
+from hwbc_cli.batch import run_batch
 from hwbc_cli.compare import load_results
 from hwbc_cli.robot import robots_dir
-from hwbc_cli.runner import RunRecord, run_batch
+from hwbc_cli.runner import RunRecord
 from hwbc_cli.scenario import load_scenarios
 
 ROOT = Path(__file__).resolve().parent.parent
