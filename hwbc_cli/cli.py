@@ -19,7 +19,12 @@ from rich.traceback import Traceback
 
 from .errors import HwbcError
 
-app = typer.Typer(no_args_is_help=True, add_completion=False, help=__doc__)
+app = typer.Typer(
+    no_args_is_help=True,
+    add_completion=False,
+    help="Reproduce Henze, Dietrich & Ott (RA-L 2016) in MuJoCo: run scenarios, compare the three variants.\n\n"
+    "Exit codes: 0 all runs ok; 1 a run fell or failed; 2 bad input (nothing written).",
+)
 console = Console()
 err_console = Console(stderr=True)
 
