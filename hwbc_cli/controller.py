@@ -9,6 +9,7 @@ from __future__ import annotations
 import logging
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -45,6 +46,11 @@ class TickResult:
     timing: dict[str, float] = field(default_factory=dict)  # seconds per part
 
 
+def _gain_lists(*KDLB: Sequence[float]) -> tuple[list[float], list[float], list[float], list[float]]:
+    K, D, L, B = ([float(x) for x in k] for k in KDLB)
+    return K, D, L, B
+
+
 class Controller:
     def __init__(self, robot: Robot, variant: str, params: ControllerParams | None = None) -> None:
         self.robot = robot
@@ -52,9 +58,9 @@ class Controller:
         self.params = params or ControllerParams()
         self.data = robot.model.createData()
         g = self.params.gains
-        self.K_c, self.L_c, self.B_c = np.array(g.K_c), np.array(g.L_c), np.array(g.B_c)
-        self.D_c = np.array(com_damping(self.params, robot.mass))
-        self.hand_gains = tuple(np.array(x) for x in (g.K_hand, g.D_hand, g.L_hand, g.B_hand))
+        # The compliance gains (K, D, L, B) as float lists, the form tasks.wrench_floats takes.
+        self._hand_lists = _gain_lists(g.K_hand, g.D_hand, g.L_hand, g.B_hand)
+        self._com_lists = _gain_lists(g.K_c, com_damping(self.params, robot.mass), g.L_c, g.B_c)
         self.feet = tuple(robot.feet.values())
         self.hands = tuple(robot.hands.values())
         n, psi = robot.n, len(self.feet)
@@ -81,14 +87,7 @@ class Controller:
         self._last_tau = np.zeros(n)
         self._last_F_bal = self.F_des.copy()
         self._failures = 0
-        # dynamics.compute stacks the J̃_k in robot.frame_ids order; feet then hands lets the
-        # controller slice J_bal and J_int out of that stack instead of stacking again.
-        order = tuple(robot.frame_ids)
-        self._stacked = order[:psi] == self.feet and order[psi : psi + len(self.hands)] == self.hands
         self._g = (float(g.K_pose), float(g.D_pose))
-        # The compliance gains as float lists (tasks.wrench_floats), converted once.
-        self._hand_lists = tuple(x.tolist() for x in self.hand_gains)
-        self._com_lists = tuple(x.tolist() for x in (self.K_c, self.D_c, self.L_c, self.B_c))
         self._nF, self._nI = 6 * psi, 6 * len(self.hands)
 
     def capture_reference(self, q: np.ndarray) -> Reference:
@@ -117,13 +116,9 @@ class Controller:
         tau_pose = posture_torque(q[7:], v[6:], ref.theta, *self._g)
         t2 = time.perf_counter()
         nF = self._nF
-        if self._stacked:
-            J_bal, J_int = d.J_t_stack[:nF], d.J_t_stack[nF : nF + self._nI]
-            R_feet = d.R_stack[: len(self.feet)]
-        else:
-            J_bal = np.vstack([d.J_t[f] for f in self.feet])
-            J_int = np.vstack([d.J_t[h] for h in self.hands])
-            R_feet = np.array([d.R[f] for f in self.feet])
+        # dynamics.compute stacks the frames in robot.frame_ids order: feet, then hands.
+        J_bal, J_int = d.J_t_stack[:nF], d.J_t_stack[nF : nF + self._nI]
+        R_feet = d.R_stack[: len(self.feet)]
         J = {"int": J_int, "com": self.J_c, "pose": self.J_pose}
         F = {"int": F_int, "com": F_c, "pose": tau_pose}
         sol: WrenchSolution | None = None

@@ -32,9 +32,9 @@ def scenario_figure(
     scenario: Scenario, series: dict[str, tuple[pd.DataFrame, dict[str, Any]]], folder: Path
 ) -> None:
     """Write folder/figure.png and figure.pdf. series: variant → (timeseries, run.json)."""
-    from .runner import _primary_signal, write_atomic
+    from .runner import primary_signal, write_atomic
 
-    label, _ = _primary_signal(scenario)
+    label, _ = primary_signal(scenario)
     n = 1 + len(scenario.evaluate)
     fig, axes = plt.subplots(n, 1, sharex=True, figsize=(6.4, 1.9 * n + 0.6))
     first = next(iter(series.values()))[0]

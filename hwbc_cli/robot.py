@@ -48,7 +48,7 @@ class Robot:
     state_map: StateMap
     feet: dict[str, str]  # side → sole frame name
     hands: dict[str, str]  # side → hand frame name
-    frame_ids: dict[str, int]  # pinocchio frame ids of soles and hands
+    frame_ids: dict[str, int]  # pinocchio frame ids: the soles, then the hands (controller relies on it)
     site_ids: dict[str, int]  # MuJoCo site ids of soles and hands
     contact_rectangle: tuple[float, float, float, float]  # x_min, x_max, y_min, y_max
     tau_max: np.ndarray  # (n,)

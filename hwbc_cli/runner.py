@@ -103,7 +103,7 @@ class _References:
         frames = ["com", *robot.hands.values()]
         self.pos = {f: position_offset(refs[f].position) for f in frames if f in refs}
         self.rot = {f: rotation_offset(refs[f].orientation) for f in frames if f in refs}
-        self.label, self.signal = _primary_signal(scenario)
+        _, self.signal = primary_signal(scenario)
 
     def at(self, t: float) -> Reference:
         b = self.base
@@ -118,7 +118,7 @@ class _References:
         return Reference(x_c=x_c, R_c=R_c, hands=hands, theta=b.theta)
 
 
-def _primary_signal(scenario: Scenario) -> tuple[str, Callable[[float], float]]:
+def primary_signal(scenario: Scenario) -> tuple[str, Callable[[float], float]]:
     """The scalar shown on top of the paper-style figure: the first non-constant reference
     (projected on its direction/axis), or the total load force."""
     for frame, ref in scenario.references.items():
