@@ -14,7 +14,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
 from scipy.linalg.blas import dtrsm as _trsm
 from scipy.linalg.lapack import dpotrf as _potrf
 from scipy.linalg.lapack import dpotrs as _potrs
@@ -43,17 +42,6 @@ def get_variant(name: str) -> Variant:
     if name not in REGISTRY:
         raise HwbcError(f"unknown variant '{name}' (valid: {', '.join(REGISTRY)})")
     return REGISTRY[name]
-
-
-def project(w: np.ndarray, J_aug: np.ndarray, M_t_inv: np.ndarray) -> np.ndarray:
-    """N w with the dynamically consistent projector of eq. (3), without forming N.
-
-    w: (6+n,), J_aug: (m, 6+n), M_t_inv: (6+n, 6+n) → (6+n,).
-    """
-    JMi = J_aug @ M_t_inv
-    Lam_inv = JMi @ J_aug.T
-    y = sla.cho_solve(sla.cho_factor(Lam_inv), JMi @ w)
-    return w - J_aug.T @ y
 
 
 def projector(J_aug: np.ndarray, M_t_inv: np.ndarray) -> np.ndarray:

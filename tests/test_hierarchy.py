@@ -8,7 +8,7 @@ from conftest import IDENTITY_REL, N_RANDOM_STATES, random_state
 
 from hwbc_cli import dynamics
 from hwbc_cli.errors import HwbcError
-from hwbc_cli.hierarchy import REGISTRY, get_variant, null_projector_joint, project, projector, task_columns
+from hwbc_cli.hierarchy import REGISTRY, get_variant, null_projector_joint, projector, task_columns
 
 SEEDS = range(N_RANDOM_STATES)
 
@@ -44,12 +44,20 @@ def test_every_level_is_dynamically_consistent(robot, pin_data, seed, name):
 
 
 @pytest.mark.parametrize("seed", SEEDS)
-def test_projection_of_a_vector_equals_the_explicit_projector(robot, pin_data, seed):
+@pytest.mark.parametrize("name", ["int_over_com", "com_over_int"])
+def test_task_columns_equal_the_explicit_projectors(robot, pin_data, seed, name):
+    """task_columns applies every N_i to its vector with one shared factorization: it must equal
+    N_i J_iᵀ F_i with the explicit projectors of eq. (3), level by level."""
     d, J_bal, J, F = _setup(robot, pin_data, seed)
-    J_aug = np.vstack([J_bal, J["int"]])
-    w = J["com"].T @ F["com"]
-    fast, slow = project(w, J_aug, d.M_t_inv), projector(J_aug, d.M_t_inv) @ w
-    assert np.linalg.norm(fast - slow) < IDENTITY_REL * 1e2 * np.linalg.norm(w)
+    variant = get_variant(name)
+    r, tau_after = task_columns(variant, J_bal, J, F, d.M_t_inv)
+    J_aug = J_bal
+    for k in (*variant.order, "pose"):
+        w = J[k].T @ F[k]
+        slow = projector(J_aug, d.M_t_inv) @ w
+        assert np.linalg.norm(r[k] - slow) < IDENTITY_REL * 1e2 * np.linalg.norm(w), k
+        J_aug = np.vstack([J_aug, J[k]])
+    assert not tau_after.any()
 
 
 @pytest.mark.parametrize("seed", SEEDS)
