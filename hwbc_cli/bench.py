@@ -57,6 +57,19 @@ def machine() -> dict[str, Any]:
     }
 
 
+def compile_kernels(robot: Robot | str = "toro") -> float:
+    """One tick of every variant, so that numba compiles the kernels (kernels.py) for the argument
+    types the controller passes and caches them on disk. Returns the seconds it took (~10-25 s on a
+    new machine, < 1 s once cached). `make install` calls it."""
+    t0 = time.perf_counter()
+    rob = load_robot(robot) if isinstance(robot, str) else robot
+    q, v = rob.q_stand.copy(), np.zeros(rob.model.nv)
+    for variant in VARIANTS:
+        ctrl = Controller(rob, variant)
+        ctrl.tick(q, v, ctrl.capture_reference(q))
+    return time.perf_counter() - t0
+
+
 def _stats(x_s: Sequence[float]) -> dict[str, float]:
     us = np.asarray(x_s) * 1e6
     return {"median": float(np.median(us)), "p99": float(np.percentile(us, 99)), "max": float(us.max())}

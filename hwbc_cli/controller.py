@@ -9,18 +9,17 @@ from __future__ import annotations
 import logging
 import math
 import time
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
-from . import dynamics
+from . import dynamics, kernels
 from .hierarchy import get_variant, task_columns
 from .params import ControllerParams, com_damping
 from .robot import Robot
-from .tasks import posture_torque, wrench_floats
+from .tasks import gain_rows, posture_torque
 from .wrench_qp import FixedWrenchQP, WrenchQP, WrenchQPError, WrenchSolution
 
 log = logging.getLogger(__name__)
@@ -46,11 +45,6 @@ class TickResult:
     timing: dict[str, float] = field(default_factory=dict)  # seconds per part
 
 
-def _gain_lists(*KDLB: Sequence[float]) -> tuple[list[float], list[float], list[float], list[float]]:
-    K, D, L, B = ([float(x) for x in k] for k in KDLB)
-    return K, D, L, B
-
-
 class Controller:
     def __init__(self, robot: Robot, variant: str, params: ControllerParams | None = None) -> None:
         self.robot = robot
@@ -58,14 +52,12 @@ class Controller:
         self.params = params or ControllerParams()
         self.data = robot.model.createData()
         g = self.params.gains
-        # The compliance gains (K, D, L, B) as float lists, the form tasks.wrench_floats takes.
-        self._hand_lists = _gain_lists(g.K_hand, g.D_hand, g.L_hand, g.B_hand)
-        self._com_lists = _gain_lists(g.K_c, com_damping(self.params, robot.mass), g.L_c, g.B_c)
+        # The compliance gains (K, D, L, B) as the (4, 3) rows kernels.cartesian_wrench takes.
+        self._hand_gains = gain_rows(g.K_hand, g.D_hand, g.L_hand, g.B_hand)
+        self._com_gains = gain_rows(g.K_c, com_damping(self.params, robot.mass), g.L_c, g.B_c)
         self.feet = tuple(robot.feet.values())
         self.hands = tuple(robot.hands.values())
         n, psi = robot.n, len(self.feet)
-        self.J_c = np.hstack([np.eye(6), np.zeros((6, n))])
-        self.J_pose = np.hstack([np.zeros((n, 6)), np.eye(n)])
         tasks = ("int", "com", "pose") if self.variant.projected else ("int", "com")
         c = self.params.contact
         self.qp = WrenchQP(
@@ -108,29 +100,25 @@ class Controller:
         finite_state = math.isfinite(q.sum()) and math.isfinite(v.sum())
         d = dynamics.compute(self.robot, self.data, q, v, timing)
         t1 = time.perf_counter()
-        f_int: list[float] = []
-        for h in self.hands:
-            f_int += wrench_floats(d.p[h], d.R[h], d.twist[h], *ref.hands[h], self._hand_lists)
-        F_int = np.array(f_int)
-        F_c = np.array(wrench_floats(d.x_c, d.R_c, d.xi[:6], ref.x_c, ref.R_c, self._com_lists))
+        F_int = np.empty(self._nI)
+        for i, h in enumerate(self.hands):
+            kernels.cartesian_wrench(
+                d.p[h], d.R[h], d.twist[h], *ref.hands[h], self._hand_gains, F_int[6 * i : 6 * i + 6]
+            )
+        F_c = np.empty(6)
+        kernels.cartesian_wrench(d.x_c, d.R_c, d.xi[:6], ref.x_c, ref.R_c, self._com_gains, F_c)
         tau_pose = posture_torque(q[7:], v[6:], ref.theta, *self._g)
         t2 = time.perf_counter()
         nF = self._nF
         # dynamics.compute stacks the frames in robot.frame_ids order: feet, then hands.
-        J_bal, J_int = d.J_t_stack[:nF], d.J_t_stack[nF : nF + self._nI]
-        R_feet = d.R_stack[: len(self.feet)]
-        J = {"int": J_int, "com": self.J_c, "pose": self.J_pose}
+        J_bal, R_feet = d.J_t_stack[:nF], d.R_stack[: len(self.feet)]
         F = {"int": F_int, "com": F_c, "pose": tau_pose}
         sol: WrenchSolution | None = None
         tau_after: np.ndarray | None = None
         t3 = t2
         try:
-            r, tau_after = task_columns(self.variant, J_bal, J, F, d.M_t_inv)
-            # G = J_balᵀ diag(R_f, R_f, ...) for wrenches given in the sole frames (DESIGN.md §4):
-            # each 3-row block of J_bal (linear, angular per foot) rotated into its sole frame.
-            # Broadcast: (ψ, 1, 3, 3) @ (ψ, 2, 3, 6+n), R_fᵀ applied to the linear and angular rows.
-            R_t = R_feet.transpose(0, 2, 1)[:, None]
-            G = (R_t @ J_bal.reshape(len(self.feet), 2, 3, -1)).reshape(nF, -1).T
+            r, tau_after = task_columns(self.variant, d, nF, F)
+            G = kernels.wrench_map(J_bal, R_feet)  # J_balᵀ diag(R_f, R_f, ...) (DESIGN.md §4)
             t3 = time.perf_counter()
             if finite_state:  # finite (q, v) give finite QP data; a singular Λ raises below
                 sol = self.tick_qp.solve(G, r, self.g_u)

@@ -9,7 +9,8 @@ and M̃ = T⁻ᵀ M T⁻¹, g̃ = T⁻ᵀ g, M̃⁻¹ = T M⁻¹ Tᵀ, J̃_k = J
 Frame Jacobians J_k are LOCAL_WORLD_ALIGNED: (linear velocity of the frame origin, angular
 velocity), both in W axes. Placements follow pinocchio's oMf ("frame f in the world o").
 
-The controller needs M̃⁻¹ only (hierarchy.py), never M̃: `ComDynamics.M_t` is formed on first use.
+The controller needs neither M̃ nor M̃⁻¹: the hierarchy works with M⁻¹ and T (hierarchy.py), and
+`ComDynamics.M_t`, `.M_t_inv` are formed on first use.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from functools import cached_property
 import numpy as np
 import pinocchio as pin
 
+from . import kernels
 from .robot import Robot
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -35,16 +37,22 @@ class ComDynamics:
     xi: np.ndarray  # (6+n,) ξ = T v
     T: np.ndarray
     T_inv: np.ndarray
-    M_t_inv: np.ndarray  # M̃⁻¹
+    M_inv: np.ndarray  # M⁻¹ in pinocchio coordinates
     p: dict[str, np.ndarray]  # frame origin in W
     R: dict[str, np.ndarray]  # frame orientation in W
     J_t: dict[str, np.ndarray]  # J̃_k (6, 6+n), views into J_t_stack
     twist: dict[str, np.ndarray]  # (v, ω) of the frame in W axes
     frames: tuple[str, ...]  # row-block order of J_t_stack
     J_t_stack: np.ndarray  # (6 · len(frames), 6+n): the J̃_k stacked
+    J_stack: np.ndarray  # the same frames' Jacobians J_k in pinocchio coordinates (J̃_k = J_k T⁻¹)
     model: pin.Model
     q: np.ndarray  # the configuration, for the quantities formed on first use
     R_stack: np.ndarray  # (len(frames), 3, 3): the R[f] stacked in frames order (views share it)
+
+    @cached_property
+    def M_t_inv(self) -> np.ndarray:
+        """M̃⁻¹ = T M⁻¹ Tᵀ (the controller works with M⁻¹ and T directly: hierarchy.task_columns)."""
+        return self.T @ self.M_inv @ self.T.T
 
     @cached_property
     def M(self) -> np.ndarray:
@@ -60,49 +68,6 @@ class ComDynamics:
     def g_t(self) -> np.ndarray:
         """g̃ = T⁻ᵀ g = (m g₀, 0, …, 0) to round-off (the controller uses m g₀ directly)."""
         return self.T_inv.T @ pin.computeGeneralizedGravity(self.model, self.model.createData(), self.q)
-
-
-_IDENTITY: dict[int, np.ndarray] = {}
-
-
-def _identity(n: int) -> np.ndarray:
-    """A shared read-only I_n to copy from (np.eye costs more than a copy)."""
-    if n not in _IDENTITY:
-        _IDENTITY[n] = np.eye(n)
-        _IDENTITY[n].flags.writeable = False
-    return _IDENTITY[n]
-
-
-def com_transform(J_com: np.ndarray, R_base: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """T and T⁻¹ (closed form). J_com: (3, 6+n), R_base: base orientation in W.
-
-    ẋ_c = A_l v_lin + A_a ω_b + A_θ θ̇ with A_l = R_base (the CoM moves rigidly with the base
-    translation, pinocchio's v_lin is in the base frame), so A_l⁻¹ = R_baseᵀ. Both differ from I
-    only in their first six rows, which are the only ones written here.
-    """
-    eye = _identity(J_com.shape[1])
-    T = eye.copy()
-    T[:3] = J_com
-    T[3:6, 3:6] = R_base
-    T_inv = eye.copy()
-    A_l_inv = R_base.T
-    top = T_inv[:3]
-    np.matmul(A_l_inv, J_com, out=top)
-    np.negative(top, out=top)  # −A_l⁻¹ [A_l A_a A_θ]; the A_l block is overwritten below
-    top[:, :3] = A_l_inv
-    top[:, 3:6] = top[:, 3:6] @ A_l_inv  # the base angular velocity is in W: ω_b = Rᵀ ω_c
-    T_inv[3:6, 3:6] = A_l_inv
-    return T, T_inv
-
-
-def com_inverse_inertia(T: np.ndarray, M_inv: np.ndarray) -> np.ndarray:
-    """M̃⁻¹ = T M⁻¹ Tᵀ. T differs from I only in its first six rows, so only the first six rows
-    and columns differ from M⁻¹: X = T₆ M⁻¹ (6 × (6+n)), rows 0..5 = X Tᵀ, columns 0..5 their transpose."""
-    X = T[:6] @ M_inv
-    M_t_inv = M_inv.copy()
-    M_t_inv[:6] = X @ T.T
-    M_t_inv[6:, :6] = M_t_inv[:6, 6:].T
-    return M_t_inv
 
 
 def compute(
@@ -128,20 +93,17 @@ def compute(
     R_base = data.oMi[1].rotation.copy()
     t1 = time.perf_counter()
 
-    T, T_inv = com_transform(J_com, R_base)
-    M_t_inv = com_inverse_inertia(T, M_inv)
-    J_t_stack = J @ T_inv
-    twists = J @ v
+    T, T_inv, J_t_stack, twists, xi = kernels.com_coordinates(J, J_com, R_base, v)
     names = tuple(frame_ids)
     k = len(names)
     R_stack = H[:, :3, :3]
     d = ComDynamics(
-        x_c=x_c, R_c=R_base, xi=T @ v, T=T, T_inv=T_inv, M_t_inv=M_t_inv,
+        x_c=x_c, R_c=R_base, xi=xi, T=T, T_inv=T_inv, M_inv=M_inv,
         p=dict(zip(names, H[:, :3, 3], strict=False)),
         R=dict(zip(names, R_stack, strict=False)),
         J_t=dict(zip(names, J_t_stack.reshape(k, 6, -1), strict=False)),
         twist=dict(zip(names, twists.reshape(k, 6), strict=False)),
-        frames=names, J_t_stack=J_t_stack, model=model, q=q.copy(), R_stack=R_stack,
+        frames=names, J_t_stack=J_t_stack, J_stack=J, model=model, q=q.copy(), R_stack=R_stack,
     )  # fmt: skip
     if timing is not None:
         timing["pinocchio"], timing["com_coords"] = t1 - t0, time.perf_counter() - t1

@@ -14,10 +14,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg.blas import dtrsm as _trsm
-from scipy.linalg.lapack import dpotrf as _potrf
-from scipy.linalg.lapack import dpotrs as _potrs
 
+from . import kernels
+from .dynamics import ComDynamics
 from .errors import HwbcError
 from .params import VARIANTS
 
@@ -59,15 +58,12 @@ def null_projector_joint(J_theta: np.ndarray) -> np.ndarray:
 
 
 def task_columns(
-    variant: Variant,
-    J_bal: np.ndarray,
-    J: dict[str, np.ndarray],
-    F: dict[str, np.ndarray],
-    M_t_inv: np.ndarray,
+    variant: Variant, d: ComDynamics, n_bal: int, F: dict[str, np.ndarray]
 ) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """The known columns of Ξ F (eq. 10) and the torque added after the QP (eq. 21).
 
-    J, F: task Jacobians/wrenches keyed "int", "com", "pose" (J["pose"] = [0 I]).
+    d: the configuration's dynamics; its frames are the balancing frames (the first n_bal rows of
+    d.J_t_stack), then the interaction frames. F: the task wrenches keyed "int", "com", "pose".
     Returns r = {k: N_k J_kᵀ F_k} (each (6+n,)) and tau_after (n,): zero for the hierarchical
     variants; −N_null τ_pose for HRO (the sign makes the posture a spring toward θ^d, see the
     README's deviations: the paper prints +).
@@ -76,33 +72,24 @@ def task_columns(
     J_all = [J_bal; J_2; J_3], so Λ_i⁻¹ = J_aug,i M̃⁻¹ J_aug,iᵀ is a leading principal block of
     J_all M̃⁻¹ J_allᵀ = L Lᵀ and its Cholesky factor is the leading block L_i of L. Forward
     substitution with L gives L_i⁻¹ b for every level at once; zeroing the rows below m_i and
-    back-substituting with Lᵀ gives Λ_i (J_aug,i M̃⁻¹ w_i) padded with zeros.
+    back-substituting with Lᵀ gives Λ_i (J_aug,i M̃⁻¹ w_i) padded with zeros. The products are
+    formed in pinocchio's coordinates, where the frame Jacobians are sparse (kernels.hierarchy_columns).
     """
-    n = M_t_inv.shape[0] - 6
-    w = [J[k].T @ F[k] for k in variant.order]
+    n = d.T.shape[0] - 6
+    n_int = len(F["int"])
     if not variant.projected:
-        J_theta = np.vstack([J_bal, J["int"]])[:, 6:]
-        tau = F["pose"]
-        c, info = _potrf(J_theta @ J_theta.T, lower=1)
-        y, info2 = _potrs(c, J_theta @ tau, lower=1)
-        if info or info2:
+        J_t = d.J_t_stack[: n_bal + n_int]
+        tau_after, ok = kernels.null_space_torque(J_t, F["pose"])
+        if not ok:
             raise np.linalg.LinAlgError("J_θ J_θᵀ is not positive definite (HRO null space)")
-        return dict(zip(variant.order, w, strict=True)), J_theta.T @ y - tau
+        w_com = np.zeros(6 + n)
+        w_com[:6] = F["com"]  # J_c = [I 0]
+        return {"int": J_t[n_bal:].T @ F["int"], "com": w_com}, tau_after
+    K = {"int": d.J_stack[n_bal : n_bal + n_int], "com": d.T[:6]}  # J̃_k = K_k T⁻¹
     k2, k3 = variant.order
-    J_all = np.concatenate([J_bal, J[k2], J[k3]])
-    m_1, m_2 = len(J_bal), len(J_bal) + len(J[k2])  # rows of J_aug on levels 2 and 3
-    W = np.empty((6 + n, 3))
-    W[:, 0], W[:, 1] = w
-    W[:6, 2] = 0.0
-    W[6:, 2] = F["pose"]  # J_poseᵀ τ_pose
-    P = J_all @ M_t_inv
-    L, info = _potrf(P @ J_all.T, lower=1, clean=0)
-    if info:
+    K_all = np.concatenate([d.J_stack[:n_bal], K[k2], K[k3]])
+    m_1, m_2 = n_bal, n_bal + len(K[k2])  # rows of J_aug on levels 2 and 3
+    R, ok = kernels.hierarchy_columns(K_all, m_1, m_2, d.M_inv, d.T_inv, F[k2], F[k3], F["pose"])
+    if not ok:
         raise np.linalg.LinAlgError("J_aug M̃⁻¹ J_augᵀ is not positive definite")
-    # potrf succeeded, so L has a positive diagonal: plain triangular solves (trsm) suffice.
-    Z = _trsm(1.0, L, P @ W, lower=1)
-    Z[m_1:, 0] = 0.0
-    Z[m_2:, 1] = 0.0
-    Y = _trsm(1.0, L, Z, lower=1, trans_a=1, overwrite_b=1)
-    R = W - J_all.T @ Y
     return {k2: R[:, 0], k3: R[:, 1], "pose": R[:, 2]}, np.zeros(n)

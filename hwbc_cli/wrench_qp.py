@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from hwbc_cli import kernels
 from hwbc_cli.errors import QPError
 from hwbc_cli.params import FRICTION_MODELS, QP_BACKENDS, ControllerParams
 from hwbc_cli.qp_backends import (
@@ -349,18 +350,10 @@ class FixedWrenchQP:
         r_sum = next(r).copy()
         for r_k in r:
             r_sum += r_k
-        A_G = G / self.D
-        rn = np.abs(A_G).max(axis=1)
-        if not rn.all():  # an all-zero row keeps the scale 1 (rare: test once, fix if needed)
-            rn[rn == 0] = 1.0
         nG = self.nG
-        A_top = self.A[:nG]
-        np.divide(A_G, rn[:, None], out=A_top)
-        Az_d = A_top @ self.z_d
-        c = -r_sum  # bounds of eq. (11) and (16) before scaling: g_u - r_u, ±tau_max - r_l
-        c[:6] += g_u
-        np.subtract((c + self.lo_off) / rn, Az_d, out=self.lb[:nG])
-        np.subtract((c + self.hi_off) / rn, Az_d, out=self.ub[:nG])
+        kernels.qp_rows(
+            G, r_sum, g_u, self.D, self.z_d, self.lo_off, self.hi_off, self.A[:nG], self.lb, self.ub
+        )
         A = self.A
         t1 = time.perf_counter()
         z = self._solve_hard()

@@ -50,7 +50,7 @@ def test_task_columns_equal_the_explicit_projectors(robot, pin_data, seed, name)
     N_i J_iᵀ F_i with the explicit projectors of eq. (3), level by level."""
     d, J_bal, J, F = _setup(robot, pin_data, seed)
     variant = get_variant(name)
-    r, tau_after = task_columns(variant, J_bal, J, F, d.M_t_inv)
+    r, tau_after = task_columns(variant, d, len(J_bal), F)
     J_aug = J_bal
     for k in (*variant.order, "pose"):
         w = J[k].T @ F[k]
@@ -68,7 +68,7 @@ def test_hro_null_projector_annihilates_balancing_and_interaction(robot, pin_dat
     assert np.abs(J_theta @ N).max() < IDENTITY_REL * 1e2
     assert np.abs(N @ J_theta.T).max() < IDENTITY_REL * 1e2
     assert np.abs(N @ N - N).max() < IDENTITY_REL * 1e2
-    r, tau_after = task_columns(get_variant("hro"), J_bal, J, F, d.M_t_inv)
+    r, tau_after = task_columns(get_variant("hro"), d, len(J_bal), F)
     assert set(r) == {"int", "com"}  # N_4 = 0: the posture is not a column of Ξ
     np.testing.assert_allclose(r["int"], J["int"].T @ F["int"], rtol=0, atol=1e-12)  # N_2 = I
     np.testing.assert_allclose(r["com"], J["com"].T @ F["com"], rtol=0, atol=1e-12)  # N_3 = I
@@ -85,7 +85,7 @@ def test_posture_column_does_positive_work_toward_the_desired_posture(robot, pin
     variant = get_variant(name)
     n = robot.n
     F["pose"] = 10.0 * np.random.default_rng(seed).normal(size=n)  # τ_pose = K (θ − θ^d)
-    r, tau_after = task_columns(variant, J_bal, J, F, d.M_t_inv)
+    r, tau_after = task_columns(variant, d, len(J_bal), F)
     u_pose = -r["pose"] if variant.projected else np.concatenate([np.zeros(6), tau_after])
     higher = np.vstack([J_bal, J["int"], J["com"]]) if variant.projected else np.vstack([J_bal, J["int"]])
     if not variant.projected:  # HRO's N_null is a joint-space projector: motions with the base still

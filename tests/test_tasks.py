@@ -6,11 +6,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from hwbc_cli.tasks import _quat_of, cartesian_wrench, posture_torque, rotation_moment
+from hwbc_cli.tasks import cartesian_wrench, posture_torque, quat_of, rotation_moment
 
 
 def _potential(R, R_d, L):
-    x, y, z, _ = _quat_of((R_d.T @ R).tolist())
+    x, y, z, _ = quat_of(R_d.T @ R)
     eps = np.array([x, y, z])
     return 2.0 * eps @ (L * eps)
 
@@ -49,7 +49,7 @@ def test_quaternion_matches_pinocchio_including_near_pi():
         R = pin.exp3(angle * (v := rng.normal(size=3)) / np.linalg.norm(v))
         c = pin.Quaternion(R).coeffs()
         c = c if c[3] >= 0 else -c
-        mine = np.array(_quat_of(R.tolist()))
+        mine = np.array(quat_of(R))
         assert min(np.abs(mine - c).max(), np.abs(mine + c).max()) < 1e-12, angle
         assert mine[3] >= 0.0
 

@@ -1,4 +1,4 @@
-"""The shortcuts of the fast tick (Round 3 of the speed work) against their plain forms."""
+"""The shortcuts of the fast tick (closed-form T⁻¹, M̃⁻¹ from six rows, stacked views) against their plain forms."""
 
 from __future__ import annotations
 
@@ -8,7 +8,6 @@ import pytest
 from conftest import N_RANDOM_STATES, random_state
 
 from hwbc_cli import dynamics
-from hwbc_cli.tasks import cartesian_wrench, wrench_floats
 
 SEEDS = range(N_RANDOM_STATES)
 
@@ -30,13 +29,3 @@ def test_structured_inverse_inertia_and_transform(robot, seed):
         assert np.array_equal(d.J_t[name], d.J_t_stack[6 * i : 6 * i + 6])
         assert np.array_equal(d.p[name], data.oMf[robot.frame_ids[name]].translation)
         assert np.array_equal(d.R[name], data.oMf[robot.frame_ids[name]].rotation)
-
-
-@pytest.mark.parametrize("seed", range(5))
-def test_wrench_floats_is_cartesian_wrench(seed):
-    rng = np.random.default_rng(seed)
-    R, R_d = pin.exp3(rng.normal(size=3)), pin.exp3(rng.normal(size=3))
-    p, p_d, twist = rng.normal(size=3), rng.normal(size=3), rng.normal(size=6)
-    gains = [rng.uniform(1, 100, 3) for _ in range(4)]
-    F = cartesian_wrench(p, R, twist, p_d, R_d, *gains)
-    assert np.array_equal(F, np.array(wrench_floats(p, R, twist, p_d, R_d, tuple(g.tolist() for g in gains))))

@@ -1,0 +1,240 @@
+"""Compiled (numba) kernels of the controller tick: the same formulas as dynamics.py, tasks.py,
+hierarchy.py and wrench_qp.FixedWrenchQP, without the ~100 small numpy calls per tick that cost
+more than their arithmetic (issue "Speed", benchmarks/).
+
+Each kernel takes and returns plain float64 arrays. They are compiled on first use and cached on
+disk (numba `cache=True`, in __pycache__ or numba's user cache), so only the first run on a machine
+pays the compile time (~10 s). tests/test_fast_path.py holds every kernel to the explicit formulas
+(explicit projectors, explicit inverses) at seeded random states.
+
+Notation as in dynamics.py: nv = 6 + n, J (6k, nv) LOCAL_WORLD_ALIGNED frame Jacobians, the feet
+first; T, T⁻¹ the CoM-coordinate transform; J̃ = J T⁻¹; M̃⁻¹ = T M⁻¹ Tᵀ.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+# Compiled once per machine and cached; numpy semantics for 1/0 (inf, no exception), no bounds checks.
+kernel = njit(
+    cache=True, nogil=True, error_model="numpy", boundscheck=False, fastmath={"reassoc", "contract"}
+)
+
+
+@kernel
+def com_coordinates(J, J_com, R_base, v):
+    """T and T⁻¹ (closed form), J̃ = J T⁻¹, the frame twists J v and ξ = T v.
+
+    ẋ_c = A_l v_lin + A_a ω_b + A_θ θ̇ (the rows of J_com) with A_l = R_base: the CoM moves rigidly
+    with the base translation, and pinocchio's v_lin is in the base frame, so A_l⁻¹ = R_baseᵀ.
+    T and T⁻¹ differ from I only in their first six rows.
+    """
+    nv = J.shape[1]
+    Rt = R_base.T.copy()
+    T = np.eye(nv)
+    T[:3] = J_com
+    T[3:6, 3:6] = R_base
+    T_inv = np.eye(nv)
+    # Rows 0..2 of T⁻¹: −A_l⁻¹ [A_l A_a A_θ] with A_l⁻¹ = Rᵀ, then the A_l block → Rᵀ and the A_a
+    # block → −Rᵀ A_a Rᵀ (the base angular velocity is in W: ω_b = Rᵀ ω_c).
+    top = -(Rt @ J_com)
+    top[:, :3] = Rt
+    top[:, 3:6] = np.ascontiguousarray(top[:, 3:6]) @ Rt
+    T_inv[:3] = top
+    T_inv[3:6, 3:6] = Rt
+    return T, T_inv, to_com_coordinates(J, T_inv), J @ v, T @ v
+
+
+@kernel
+def to_com_coordinates(K, T_inv):
+    """K T⁻¹ for rows K in pinocchio coordinates: T⁻¹ is I outside its first six rows."""
+    out = K.copy()
+    out[:, :6] = 0.0
+    out += np.ascontiguousarray(K[:, :6]) @ T_inv[:6]
+    return out
+
+
+@kernel
+def from_com_coordinates_T(X, T_inv):
+    """T⁻ᵀ X for X (nv, c): the only step of the hierarchy that leaves pinocchio's coordinates."""
+    out = X.copy()
+    out[:6] = 0.0
+    out += T_inv[:6].T @ np.ascontiguousarray(X[:6])
+    return out
+
+
+@kernel
+def quat_of(m):
+    """Unit quaternion (x, y, z, η ≥ 0) of a rotation matrix (Shepperd), the one implementation (tasks.quat_of)."""
+    m00, m01, m02 = m[0, 0], m[0, 1], m[0, 2]
+    m10, m11, m12 = m[1, 0], m[1, 1], m[1, 2]
+    m20, m21, m22 = m[2, 0], m[2, 1], m[2, 2]
+    tr = m00 + m11 + m22
+    if tr >= max(m00, m11, m22):
+        w = 0.5 * math.sqrt(1.0 + tr)
+        f = 0.25 / w
+        x, y, z = (m21 - m12) * f, (m02 - m20) * f, (m10 - m01) * f
+    elif m00 >= m11 and m00 >= m22:
+        x = 0.5 * math.sqrt(1.0 + m00 - m11 - m22)
+        f = 0.25 / x
+        w, y, z = (m21 - m12) * f, (m01 + m10) * f, (m02 + m20) * f
+    elif m11 >= m22:
+        y = 0.5 * math.sqrt(1.0 - m00 + m11 - m22)
+        f = 0.25 / y
+        w, x, z = (m02 - m20) * f, (m01 + m10) * f, (m12 + m21) * f
+    else:
+        z = 0.5 * math.sqrt(1.0 - m00 - m11 + m22)
+        f = 0.25 / z
+        w, x, y = (m10 - m01) * f, (m02 + m20) * f, (m12 + m21) * f
+    if w < 0.0:
+        return -x, -y, -z, -w
+    return x, y, z, w
+
+
+@kernel
+def cartesian_wrench(p, R, twist, p_d, R_d, gains, out):
+    """tasks.cartesian_wrench into out (6,): gains (4, 3) = rows K, D (W axes), L, B (R's axes)."""
+    E = np.empty((3, 3))  # R_dᵀ R
+    for i in range(3):
+        for j in range(3):
+            E[i, j] = R_d[0, i] * R[0, j] + R_d[1, i] * R[1, j] + R_d[2, i] * R[2, j]
+    x, y, z, eta = quat_of(E)
+    a, b, c = gains[2, 0] * x, gains[2, 1] * y, gains[2, 2] * z  # L ε
+    m = np.empty(3)
+    m[0] = 2.0 * (eta * a - y * c + z * b)
+    m[1] = 2.0 * (eta * b - z * a + x * c)
+    m[2] = 2.0 * (eta * c - x * b + y * a)
+    for i in range(3):  # + B Rᵀ ω
+        m[i] += gains[3, i] * (R[0, i] * twist[3] + R[1, i] * twist[4] + R[2, i] * twist[5])
+    for i in range(3):
+        out[i] = gains[0, i] * (p[i] - p_d[i]) + gains[1, i] * twist[i]
+        out[3 + i] = R[i, 0] * m[0] + R[i, 1] * m[1] + R[i, 2] * m[2]
+
+
+@kernel
+def _cholesky_lower(S):
+    """L with S = L Lᵀ, or an empty array if S is not (numerically) positive definite."""
+    m = S.shape[0]
+    L = np.zeros((m, m))
+    for j in range(m):
+        d = S[j, j]
+        for k in range(j):
+            d -= L[j, k] * L[j, k]
+        if not d > 0.0:  # also catches NaN
+            return np.empty((0, 0))
+        L[j, j] = math.sqrt(d)
+        inv = 1.0 / L[j, j]
+        for i in range(j + 1, m):
+            s = S[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            L[i, j] = s * inv
+    return L
+
+
+@kernel
+def _solve_cholesky_rows(L, Bt, levels):
+    """Bt[c] ← L⁻ᵀ D_c L⁻¹ Bt[c] in place, D_c zeroing the entries from levels[c] on (levels[c] = m:
+    none). The right-hand sides are rows, so every inner loop runs over contiguous memory."""
+    m = L.shape[0]
+    U = L.T.copy()  # row i of U is column i of L
+    for c in range(Bt.shape[0]):
+        b = Bt[c]
+        for i in range(m):  # forward: L z = b
+            s = b[i]
+            for k in range(i):
+                s -= L[i, k] * b[k]
+            b[i] = s / L[i, i]
+        b[levels[c] :] = 0.0
+        for i in range(m - 1, -1, -1):  # backward: Lᵀ y = z
+            s = b[i]
+            for k in range(i + 1, m):
+                s -= U[i, k] * b[k]
+            b[i] = s / L[i, i]
+
+
+@kernel
+def hierarchy_columns(K, m_1, m_2, M_inv, T_inv, F_2, F_3, tau_pose):
+    """N_k J̃_kᵀ F_k (nv, 3) for the tasks on levels 2 and 3 and the posture, from the task rows in
+    pinocchio coordinates: K = [J_bal; K_2; K_3] with J̃ = K T⁻¹ (a frame's LWA Jacobian, or T₆ = the
+    first six rows of T for the CoM task, since J_c = [I 0] = T₆ T⁻¹). Level 2 starts at row m_1,
+    level 3 at m_2. ok is False if J_all M̃⁻¹ J_allᵀ is not positive definite.
+
+    With M̃⁻¹ = T M⁻¹ Tᵀ: J̃ M̃⁻¹ J̃ᵀ = K M⁻¹ Kᵀ, J̃ M̃⁻¹ w = K M⁻¹ (Tᵀ w) and J̃ᵀ y = T⁻ᵀ Kᵀ y, so
+    N w = w − J̃ᵀ Λ J̃ M̃⁻¹ w = T⁻ᵀ (u − Kᵀ Λ K M⁻¹ u) with u = Tᵀ w: u = K_kᵀ F_k for a task column
+    and u = (0; τ_pose) for the posture (T is I in its last n rows). M̃⁻¹ is never formed, and one
+    Cholesky factor of K M⁻¹ Kᵀ serves every level (see hierarchy.task_columns).
+    """
+    m, nv = K.shape
+    Ut = np.zeros((3, nv))  # the three u as rows
+    Ut[0] = K[m_1:m_2].T @ F_2
+    Ut[1] = K[m_2:].T @ F_3
+    Ut[2, 6:] = tau_pose
+    P = K @ M_inv
+    L = _cholesky_lower(P @ K.T)
+    if L.shape[0] == 0:
+        return np.ascontiguousarray(Ut.T), False
+    Zt = Ut @ P.T  # rows (K M⁻¹ u)ᵀ
+    _solve_cholesky_rows(L, Zt, np.array([m_1, m_2, m]))
+    V = np.ascontiguousarray(Ut.T) - K.T @ np.ascontiguousarray(Zt.T)  # u − Kᵀ Λ K M⁻¹ u, per level
+    return from_com_coordinates_T(V, T_inv), True
+
+
+@kernel
+def null_space_torque(J_t, tau):
+    """HRO's −N_null τ = J_θᵀ (J_θ J_θᵀ)⁻¹ J_θ τ − τ (eq. 21), J_θ the joint columns of the rows
+    J_t = [J̃_bal; J̃_int] (CoM coordinates). ok is False if J_θ J_θᵀ is not positive definite."""
+    J_theta = np.ascontiguousarray(J_t[:, 6:])
+    L = _cholesky_lower(J_theta @ J_theta.T)
+    if L.shape[0] == 0:
+        return -tau, False
+    m = L.shape[0]
+    y = (J_theta @ tau).reshape(1, m)
+    _solve_cholesky_rows(L, y, np.array([m]))
+    return J_theta.T @ y[0] - tau, True
+
+
+@kernel
+def wrench_map(J_bal, R_feet):
+    """G = J_balᵀ blkdiag(R_f, R_f, …) (nv, 6ψ): wrenches given in the sole frames (DESIGN.md §4)."""
+    nF, nv = J_bal.shape
+    G = np.empty((nv, nF))
+    for f in range(R_feet.shape[0]):
+        for b in range(2):  # linear rows, angular rows
+            r0 = 6 * f + 3 * b
+            for a in range(3):
+                for j in range(nv):
+                    G[j, r0 + a] = (
+                        R_feet[f, 0, a] * J_bal[r0, j]
+                        + R_feet[f, 1, a] * J_bal[r0 + 1, j]
+                        + R_feet[f, 2, a] * J_bal[r0 + 2, j]
+                    )
+    return G
+
+
+@kernel
+def qp_rows(G, r_sum, g_u, D, z_d, lo_off, hi_off, A_top, lb, ub):
+    """The per-tick rows of FixedWrenchQP's scaled hard stage, written into A_top, lb, ub (the first
+    nv rows): A = G D⁻¹ with each row scaled to max |A_ij| = 1, bounds shifted by A z_d."""
+    nv, nx = G.shape
+    for i in range(nv):
+        rn = 0.0
+        for j in range(nx):
+            a = G[i, j] / D[j]
+            A_top[i, j] = a
+            if abs(a) > rn:
+                rn = abs(a)
+        if rn == 0.0:  # an all-zero row keeps the scale 1
+            rn = 1.0
+        Az = 0.0
+        for j in range(nx):
+            A_top[i, j] /= rn
+            Az += A_top[i, j] * z_d[j]
+        c = -r_sum[i]
+        if i < 6:
+            c += g_u[i]
+        lb[i] = (c + lo_off[i]) / rn - Az
+        ub[i] = (c + hi_off[i]) / rn - Az
