@@ -19,7 +19,7 @@ from . import dynamics, kernels
 from .hierarchy import get_variant, task_columns
 from .params import ControllerParams, com_damping
 from .robot import Robot
-from .tasks import gain_rows, posture_torque
+from .tasks import gain_rows
 from .wrench_qp import FixedWrenchQP, WrenchQP, WrenchQPError, WrenchSolution
 
 log = logging.getLogger(__name__)
@@ -100,17 +100,20 @@ class Controller:
         finite_state = math.isfinite(q.sum()) and math.isfinite(v.sum())
         d = dynamics.compute(self.robot, self.data, q, v, timing)
         t1 = time.perf_counter()
+        # dynamics.compute stacks the frames in robot.frame_ids order: feet, then hands.
         F_int = np.empty(self._nI)
-        for i, h in enumerate(self.hands):
+        H, tw = d.H, d.twists
+        for i, k in enumerate(range(len(self.feet), len(d.frames))):
+            p_d, R_d = ref.hands[self.hands[i]]
+            out = F_int[6 * i : 6 * i + 6]
             kernels.cartesian_wrench(
-                d.p[h], d.R[h], d.twist[h], *ref.hands[h], self._hand_gains, F_int[6 * i : 6 * i + 6]
+                H[k, :3, 3], H[k, :3, :3], tw[6 * k : 6 * k + 6], p_d, R_d, self._hand_gains, out
             )
         F_c = np.empty(6)
         kernels.cartesian_wrench(d.x_c, d.R_c, d.xi[:6], ref.x_c, ref.R_c, self._com_gains, F_c)
-        tau_pose = posture_torque(q[7:], v[6:], ref.theta, *self._g)
+        tau_pose = kernels.posture_torque(q[7:], v[6:], ref.theta, *self._g)
         t2 = time.perf_counter()
         nF = self._nF
-        # dynamics.compute stacks the frames in robot.frame_ids order: feet, then hands.
         J_bal, R_feet = d.J_t_stack[:nF], d.R_stack[: len(self.feet)]
         F = {"int": F_int, "com": F_c, "pose": tau_pose}
         sol: WrenchSolution | None = None

@@ -38,16 +38,40 @@ class ComDynamics:
     T: np.ndarray
     T_inv: np.ndarray
     M_inv: np.ndarray  # M⁻¹ in pinocchio coordinates
-    p: dict[str, np.ndarray]  # frame origin in W
-    R: dict[str, np.ndarray]  # frame orientation in W
-    J_t: dict[str, np.ndarray]  # J̃_k (6, 6+n), views into J_t_stack
-    twist: dict[str, np.ndarray]  # (v, ω) of the frame in W axes
-    frames: tuple[str, ...]  # row-block order of J_t_stack
+    frames: tuple[str, ...]  # row-block order of the stacks below
+    H: np.ndarray  # (len(frames), 4, 4): the frame placements oMf (origin and orientation in W)
+    twists: np.ndarray  # (6 · len(frames),): the frame twists (v, ω) in W axes, stacked
     J_t_stack: np.ndarray  # (6 · len(frames), 6+n): the J̃_k stacked
     J_stack: np.ndarray  # the same frames' Jacobians J_k in pinocchio coordinates (J̃_k = J_k T⁻¹)
     model: pin.Model
     q: np.ndarray  # the configuration, for the quantities formed on first use
-    R_stack: np.ndarray  # (len(frames), 3, 3): the R[f] stacked in frames order (views share it)
+
+    # Per-frame views of the stacks, keyed by frame name (formed on first use: the controller
+    # indexes the stacks, the runner reads p and R at its sample rate).
+    @cached_property
+    def p(self) -> dict[str, np.ndarray]:
+        """Frame origin in W."""
+        return dict(zip(self.frames, self.H[:, :3, 3], strict=True))
+
+    @cached_property
+    def R(self) -> dict[str, np.ndarray]:
+        """Frame orientation in W (views of R_stack)."""
+        return dict(zip(self.frames, self.R_stack, strict=True))
+
+    @cached_property
+    def twist(self) -> dict[str, np.ndarray]:
+        """(v, ω) of the frame origin in W axes."""
+        return dict(zip(self.frames, self.twists.reshape(-1, 6), strict=True))
+
+    @cached_property
+    def J_t(self) -> dict[str, np.ndarray]:
+        """J̃_k (6, 6+n), views of J_t_stack."""
+        return dict(zip(self.frames, self.J_t_stack.reshape(len(self.frames), 6, -1), strict=True))
+
+    @property
+    def R_stack(self) -> np.ndarray:
+        """(len(frames), 3, 3): the frame orientations stacked (a view of H)."""
+        return self.H[:, :3, :3]
 
     @cached_property
     def M_t_inv(self) -> np.ndarray:
@@ -94,16 +118,9 @@ def compute(
     t1 = time.perf_counter()
 
     T, T_inv, J_t_stack, twists, xi = kernels.com_coordinates(J, J_com, R_base, v)
-    names = tuple(frame_ids)
-    k = len(names)
-    R_stack = H[:, :3, :3]
     d = ComDynamics(
-        x_c=x_c, R_c=R_base, xi=xi, T=T, T_inv=T_inv, M_inv=M_inv,
-        p=dict(zip(names, H[:, :3, 3], strict=False)),
-        R=dict(zip(names, R_stack, strict=False)),
-        J_t=dict(zip(names, J_t_stack.reshape(k, 6, -1), strict=False)),
-        twist=dict(zip(names, twists.reshape(k, 6), strict=False)),
-        frames=names, J_t_stack=J_t_stack, J_stack=J, model=model, q=q.copy(), R_stack=R_stack,
+        x_c=x_c, R_c=R_base, xi=xi, T=T, T_inv=T_inv, M_inv=M_inv, frames=tuple(frame_ids), H=H,
+        twists=twists, J_t_stack=J_t_stack, J_stack=J, model=model, q=q.copy(),
     )  # fmt: skip
     if timing is not None:
         timing["pinocchio"], timing["com_coords"] = t1 - t0, time.perf_counter() - t1

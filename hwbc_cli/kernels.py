@@ -238,3 +238,30 @@ def qp_rows(G, r_sum, g_u, D, z_d, lo_off, hi_off, A_top, lb, ub):
             c += g_u[i]
         lb[i] = (c + lo_off[i]) / rn - Az
         ub[i] = (c + hi_off[i]) / rn - Az
+
+
+@kernel
+def posture_torque(theta, theta_dot, theta_d, K, D):
+    """τ_pose = K_pose (θ − θ^d) + D_pose θ̇ (a restoring joint torque; applied as −τ_pose)."""
+    return K * (theta - theta_d) + D * theta_dot
+
+
+@kernel
+def qp_result(A, lb, ub, z, z_d, D, G, r_sum, tol):
+    """Check and map back FixedWrenchQP's scaled solution z: ok if every row of A z is within its
+    bounds up to tol · max(1, |x|∞) with x = z + z_d (a non-finite z fails), then F_bal = x / D and
+    Ξ F = G F_bal + r_sum (its last n entries are −τ, its first six the left side of eq. 11)."""
+    m, nx = A.shape
+    x = z + z_d
+    scale = 1.0
+    for j in range(nx):
+        scale = max(scale, abs(x[j]))
+    viol = -np.inf
+    for i in range(m):
+        a = 0.0
+        for j in range(nx):
+            a += A[i, j] * z[j]
+        viol = max(viol, lb[i] - a, a - ub[i])
+    F_bal = x / D
+    Xi_F = G @ F_bal + r_sum
+    return viol <= tol * scale, F_bal, Xi_F

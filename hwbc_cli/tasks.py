@@ -61,4 +61,4 @@ def posture_torque(
     theta: np.ndarray, theta_dot: np.ndarray, theta_d: np.ndarray, K: float, D: float
 ) -> np.ndarray:
     """τ_pose = K_pose (θ − θ^d) + D_pose θ̇ (a restoring joint torque; applied as −τ_pose)."""
-    return K * (theta - theta_d) + D * theta_dot
+    return kernels.posture_torque(theta, theta_dot, theta_d, K, D)  # type: ignore[no-any-return]

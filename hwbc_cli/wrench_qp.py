@@ -360,13 +360,8 @@ class FixedWrenchQP:
         t2 = time.perf_counter()
         self.t_build, self.t_solve = t1 - t0, t2 - t1
         if z is not None:
-            Az = A @ z
-            viol = np.maximum(self.lb - Az, Az - self.ub).max()  # NaN (non-finite z) fails the test
-            x = z + self.z_d  # the scaled F_bal
-            if viol <= FEAS_TOL * max(1.0, np.abs(x).max()):
-                F_bal = x / self.D
-                Xi_F = G @ F_bal
-                Xi_F += r_sum
+            ok, F_bal, Xi_F = kernels.qp_result(A, self.lb, self.ub, z, self.z_d, self.D, G, r_sum, FEAS_TOL)
+            if ok:
                 return WrenchSolution(
                     F_bal=F_bal, tau=-Xi_F[6:], status="optimal", relaxed=(),
                     alpha=dict.fromkeys(self.qp.tasks, 1.0), solve_time_s=t2 - t0,
