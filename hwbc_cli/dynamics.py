@@ -25,8 +25,6 @@ import pinocchio as pin
 from . import kernels
 from .robot import Robot
 
-LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-
 
 @dataclass(eq=False)
 class ComDynamics:
@@ -111,13 +109,14 @@ def compute(
     # pinocchio ≥ 3 fills both triangles of M⁻¹ (tests/test_fast_path.py checks it).
     M_inv = pin.computeMinverse(model, data, q)
     frame_ids = robot.frame_ids
-    J = np.concatenate([pin.getFrameJacobian(model, data, fid, LWA) for fid in frame_ids.values()])
     oMf = data.oMf
     H = np.array([oMf[fid].homogeneous for fid in frame_ids.values()])  # (k, 4, 4) oMf
-    R_base = data.oMi[1].rotation.copy()
+    J_joint = data.J
     t1 = time.perf_counter()
 
-    T, T_inv, J_t_stack, twists, xi = kernels.com_coordinates(J, J_com, R_base, v)
+    J, R_base, T, T_inv, J_t_stack, twists, xi = kernels.com_coordinates(
+        J_joint, H, robot.frame_support, J_com, q, v
+    )
     d = ComDynamics(
         x_c=x_c, R_c=R_base, xi=xi, T=T, T_inv=T_inv, M_inv=M_inv, frames=tuple(frame_ids), H=H,
         twists=twists, J_t_stack=J_t_stack, J_stack=J, model=model, q=q.copy(),

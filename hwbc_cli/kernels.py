@@ -25,13 +25,51 @@ kernel = njit(
 
 
 @kernel
-def com_coordinates(J, J_com, R_base, v):
-    """T and T⁻¹ (closed form), J̃ = J T⁻¹, the frame twists J v and ξ = T v.
+def base_rotation(quat):
+    """R of a unit quaternion (x, y, z, w) (pinocchio's order), written as Eigen's toRotationMatrix."""
+    x, y, z, w = quat[0], quat[1], quat[2], quat[3]
+    tx, ty, tz = 2.0 * x, 2.0 * y, 2.0 * z
+    twx, twy, twz = tx * w, ty * w, tz * w
+    txx, txy, txz = tx * x, ty * x, tz * x
+    tyy, tyz, tzz = ty * y, tz * y, tz * z
+    R = np.empty((3, 3))
+    R[0, 0], R[0, 1], R[0, 2] = 1.0 - (tyy + tzz), txy - twz, txz + twy
+    R[1, 0], R[1, 1], R[1, 2] = txy + twz, 1.0 - (txx + tzz), tyz - twx
+    R[2, 0], R[2, 1], R[2, 2] = txz - twy, tyz + twx, 1.0 - (txx + tyy)
+    return R
+
+
+@kernel
+def frame_jacobians(J_joint, H, support):
+    """The frames' LOCAL_WORLD_ALIGNED Jacobians (6k, nv), as pinocchio's getFrameJacobian: from the
+    joint Jacobians J_joint (6, nv) in the world frame (spatial velocity at W's origin, after
+    computeJointJacobians), on each frame's supporting columns: v_p = v_O + ω × p = v_O − p × ω."""
+    k, nv = support.shape
+    J = np.zeros((6 * k, nv))
+    for f in range(k):
+        p0, p1, p2 = H[f, 0, 3], H[f, 1, 3], H[f, 2, 3]
+        r = 6 * f
+        for c in range(nv):
+            if support[f, c]:
+                w0, w1, w2 = J_joint[3, c], J_joint[4, c], J_joint[5, c]
+                J[r, c] = J_joint[0, c] - (p1 * w2 - p2 * w1)
+                J[r + 1, c] = J_joint[1, c] - (p2 * w0 - p0 * w2)
+                J[r + 2, c] = J_joint[2, c] - (p0 * w1 - p1 * w0)
+                J[r + 3, c], J[r + 4, c], J[r + 5, c] = w0, w1, w2
+    return J
+
+
+@kernel
+def com_coordinates(J_joint, H, support, J_com, q, v):
+    """The frame Jacobians J (frame_jacobians), the base orientation R_base (from q's quaternion),
+    T and T⁻¹ (closed form), J̃ = J T⁻¹, the frame twists J v and ξ = T v.
 
     ẋ_c = A_l v_lin + A_a ω_b + A_θ θ̇ (the rows of J_com) with A_l = R_base: the CoM moves rigidly
     with the base translation, and pinocchio's v_lin is in the base frame, so A_l⁻¹ = R_baseᵀ.
     T and T⁻¹ differ from I only in their first six rows.
     """
+    J = frame_jacobians(J_joint, H, support)
+    R_base = base_rotation(q[3:7])
     nv = J.shape[1]
     Rt = R_base.T.copy()
     T = np.eye(nv)
@@ -45,7 +83,7 @@ def com_coordinates(J, J_com, R_base, v):
     top[:, 3:6] = np.ascontiguousarray(top[:, 3:6]) @ Rt
     T_inv[:3] = top
     T_inv[3:6, 3:6] = Rt
-    return T, T_inv, to_com_coordinates(J, T_inv), J @ v, T @ v
+    return J, R_base, T, T_inv, to_com_coordinates(J, T_inv), J @ v, T @ v
 
 
 @kernel

@@ -49,6 +49,7 @@ class Robot:
     feet: dict[str, str]  # side → sole frame name
     hands: dict[str, str]  # side → hand frame name
     frame_ids: dict[str, int]  # pinocchio frame ids: the soles, then the hands (controller relies on it)
+    frame_support: np.ndarray  # (len(frame_ids), nv) bool: the velocities that move each frame
     site_ids: dict[str, int]  # MuJoCo site ids of soles and hands
     contact_rectangle: tuple[float, float, float, float]  # x_min, x_max, y_min, y_max
     tau_max: np.ndarray  # (n,)
@@ -146,6 +147,7 @@ def load_robot(name: str, root: Path | None = None) -> Robot:
         feet=dict(spec["feet"]),
         hands=dict(spec["hands"]),
         frame_ids=frames,
+        frame_support=_support(model, list(frames.values())),
         site_ids=sites,
         contact_rectangle=(rect["x"][0], rect["x"][1], rect["y"][0], rect["y"][1]),
         tau_max=tau_max,
@@ -153,6 +155,18 @@ def load_robot(name: str, root: Path | None = None) -> Robot:
         theta_stand=theta,
         mass=float(pin.computeTotalMass(model)),
     )
+
+
+def _support(model: pin.Model, frame_ids: list[int]) -> np.ndarray:
+    """Per frame, the entries of v of the joints between the root and the frame (its Jacobian is
+    zero in every other column)."""
+    out = np.zeros((len(frame_ids), model.nv), dtype=bool)
+    for k, fid in enumerate(frame_ids):
+        for jid in model.supports[model.frames[fid].parentJoint]:
+            if jid > 0:
+                joint = model.joints[jid]
+                out[k, joint.idx_v : joint.idx_v + joint.nv] = True
+    return out
 
 
 def _geom_top(m: mujoco.MjModel, d: mujoco.MjData, g: int) -> float:
