@@ -29,8 +29,8 @@ test-fast: $(STAMP)  ## the test suite without the long closed-loop simulations
 	$(PY) -m pytest -n 2 --dist loadfile -m "not slow"
 
 lint: $(STAMP)  ## ruff lint + format check, mypy
-	$(VENV)/bin/ruff check hwbc_cli tests robots
-	$(VENV)/bin/ruff format --check hwbc_cli tests robots
+	$(VENV)/bin/ruff check hwbc_cli tests robots benchmarks
+	$(VENV)/bin/ruff format --check hwbc_cli tests robots benchmarks
 	$(VENV)/bin/mypy hwbc_cli
 
 check: lint test  ## lint + types + tests

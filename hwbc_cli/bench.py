@@ -14,7 +14,7 @@ that are not counted. Per part the median and the 99th percentile are reported i
     tick        state in → τ out, everything above included
     loop        tick + plant step + state conversion + fall check
 
-The real-time factor is simulated time / wall time of the loop. Absolute times drift between runs
+The real-time factor is simulated time / the summed wall time of the loop. Absolute times drift between runs
 on a shared machine: compare variants or code versions within one run.
 """
 
@@ -75,6 +75,73 @@ def _stats(x_s: Sequence[float]) -> dict[str, float]:
     return {"median": float(np.median(us)), "p99": float(np.percentile(us, 99)), "max": float(us.max())}
 
 
+class BenchRun:
+    """One closed-loop run of one controller: `tick(phase, record)` advances it by one control period
+    and, if record, keeps the tick's part timings. Several runs can be advanced in lockstep
+    (`run_lockstep`), so that the host's slow and fast phases hit them alike."""
+
+    def __init__(self, rob: Robot, variant: str, params: ControllerParams, controller: Callable[..., Any]):
+        self.rob = rob
+        self.ctrl = controller(rob, variant, params)
+        self.plant = Plant(rob, control_dt=DT)
+        qpos, qvel = rob.standing_mj_state()
+        self.plant.reset(qpos, qvel)
+        self.q, self.v = rob.state_map.to_pin(qpos, qvel)
+        base = self.ctrl.capture_reference(self.q)
+        self.refs = {"stand": base, "com_step": replace(base, x_c=base.x_c + COM_STEP)}
+        self.parts: dict[str, dict[str, list[float]]] = {p: {} for p in PHASES}
+        self.statuses: dict[str, dict[str, int]] = {p: {} for p in PHASES}
+        self.fell = ""
+        self._k = 0
+
+    def tick(self, phase: str, record: bool = True) -> None:
+        t0 = time.perf_counter()
+        res = self.ctrl.tick(self.q, self.v, self.refs[phase])
+        self.plant.step(res.tau)
+        qpos, qvel = self.plant.state()
+        self.q, self.v = self.rob.state_map.to_pin(qpos, qvel)
+        why = self.plant.fall_reason()
+        t1 = time.perf_counter()
+        self._k += 1
+        if why and not self.fell:
+            self.fell = f"{phase}: {why} at tick {self._k}"
+        if record:
+            parts = self.parts[phase]
+            for name, dt in res.timing.items():
+                parts.setdefault(name, []).append(dt)
+            parts.setdefault("loop", []).append(t1 - t0)
+            self.statuses[phase][res.qp_status] = self.statuses[phase].get(res.qp_status, 0) + 1
+
+    def result(self, phases: Sequence[str]) -> dict[str, Any]:
+        """Per phase the part statistics, the real-time factor (simulated time / Σ loop time) and the
+        QP statuses; over all phases the real-time factor and the fall, if any."""
+        out: dict[str, Any] = {}
+        for phase in phases:
+            parts = self.parts[phase]
+            out[phase] = {
+                "parts": {p: _stats(parts[p]) for p in PARTS if p in parts},
+                "real_time_factor": len(parts["loop"]) * DT / sum(parts["loop"]),
+                "qp_status": self.statuses[phase],
+            }
+        loops = [t for phase in phases for t in self.parts[phase]["loop"]]
+        out["real_time_factor"] = len(loops) * DT / sum(loops)
+        out["fell"] = self.fell
+        return out
+
+
+def run_lockstep(runs: Sequence[BenchRun], ticks: int, phases: Sequence[str] = PHASES) -> None:
+    """Advance the runs tick by tick in turn: WARMUP unrecorded ticks, then `ticks` per phase."""
+    if unknown := [p for p in phases if p not in PHASES]:
+        raise ValueError(f"unknown phases {unknown} (valid: {', '.join(PHASES)})")
+    for _ in range(WARMUP):
+        for run in runs:
+            run.tick(phases[0], record=False)
+    for phase in phases:
+        for _ in range(ticks):
+            for run in runs:
+                run.tick(phase)
+
+
 def run_bench(
     variants: Sequence[str] = VARIANTS,
     ticks: int = 5000,
@@ -88,8 +155,6 @@ def run_bench(
     controller: the class to time (same constructor and tick as Controller), e.g. an older version
     to compare with in the same process. Parts it does not report are left out.
     """
-    if unknown := [p for p in phases if p not in PHASES]:
-        raise ValueError(f"unknown phases {unknown} (valid: {', '.join(PHASES)})")
     rob = load_robot(robot) if isinstance(robot, str) else robot
     params = params or ControllerParams()
     out: dict[str, Any] = {
@@ -101,48 +166,9 @@ def run_bench(
         "variants": {},
     }
     for variant in variants:
-        ctrl = controller(rob, variant, params)
-        plant = Plant(rob, control_dt=DT)
-        qpos, qvel = rob.standing_mj_state()
-        plant.reset(qpos, qvel)
-        q, v = rob.state_map.to_pin(qpos, qvel)
-        base = ctrl.capture_reference(q)
-        res_v: dict[str, Any] = {}
-        falls = ""
-        for phase in phases:
-            ref = base if phase == "stand" else replace(base, x_c=base.x_c + COM_STEP)
-            parts: dict[str, list[float]] = {}
-            statuses: dict[str, int] = {}
-            n_run = ticks + (WARMUP if phase == phases[0] else 0)
-            t_loop0 = 0.0
-            for k in range(n_run):
-                if k == n_run - ticks:
-                    t_loop0 = time.perf_counter()
-                t0 = time.perf_counter()
-                res = ctrl.tick(q, v, ref)
-                plant.step(res.tau)
-                qpos, qvel = plant.state()
-                q, v = rob.state_map.to_pin(qpos, qvel)
-                why = plant.fall_reason()
-                t1 = time.perf_counter()
-                if k < n_run - ticks:
-                    continue
-                for name, dt in res.timing.items():
-                    parts.setdefault(name, []).append(dt)
-                parts.setdefault("loop", []).append(t1 - t0)
-                statuses[res.qp_status] = statuses.get(res.qp_status, 0) + 1
-                if why and not falls:
-                    falls = f"{phase}: {why} at tick {k}"
-            wall = time.perf_counter() - t_loop0
-            res_v[phase] = {
-                "parts": {p: _stats(parts[p]) for p in PARTS if p in parts},
-                "real_time_factor": ticks * DT / wall,
-                "qp_status": statuses,
-            }
-        all_wall = sum(ticks * DT / res_v[p]["real_time_factor"] for p in phases)
-        res_v["real_time_factor"] = len(phases) * ticks * DT / all_wall
-        res_v["fell"] = falls
-        out["variants"][variant] = res_v
+        run = BenchRun(rob, variant, params, controller)
+        run_lockstep([run], ticks, phases)
+        out["variants"][variant] = run.result(phases)
     return out
 
 
@@ -167,7 +193,7 @@ def format_table(result: dict[str, Any]) -> str:
                 f"| {variant} | {phase} | " + " | ".join(cells) + f" | {ph['real_time_factor']:.1f} |"
             )
     notes = [f"{v}: {rv['fell']}" for v, rv in result["variants"].items() if rv["fell"]]
-    tail = "\n\ncells: median / p99 in µs; RTF = simulated time / wall time of the loop"
+    tail = "\n\ncells: median / p99 in µs; RTF = simulated time / summed loop time"
     if notes:
         tail += "\nfell: " + "; ".join(notes)
     return head + "\n".join(lines) + tail + "\n"

@@ -35,7 +35,19 @@ from .trajectories import position_offset, rotation_offset
 
 log = logging.getLogger(__name__)
 LOG_EVERY = 5  # ticks between logged rows: 200 Hz at 1 kHz control
-PACKAGES = ("pin", "mujoco", "casadi", "clarabel", "numpy", "pandas", "matplotlib", "typer", "pyyaml")
+PACKAGES = (
+    "pin",
+    "mujoco",
+    "casadi",
+    "clarabel",
+    "daqp",
+    "numba",
+    "numpy",
+    "pandas",
+    "matplotlib",
+    "typer",
+    "pyyaml",
+)
 Progress = Callable[[float], None]
 
 
