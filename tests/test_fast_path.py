@@ -21,7 +21,7 @@ from hwbc_cli.wrench_qp import WrenchProblem, solve
 
 # Inputs of the QP (G, N_k J_kᵀ F_k, m g₀, the HRO torque): both sides evaluate the same products
 # in another order and with other factorizations (Cholesky of Λ⁻¹ vs explicit inverses of T, M̃
-# and Λ⁻¹). Round-off: eps · cond(M̃) · cond(Λ⁻¹) ≈ 1e-16 · 1e3 · 1e2 = 1e-11; measured ≤ 1e-12.
+# and Λ⁻¹). Round-off: eps · cond(M̃) · cond(Λ⁻¹) ≈ 1e-16 · 1e3 · 1e2 = 1e-11; measured ≤ 9.5e-12 (r_k; G ≤ 6e-16).
 INPUT_REL = 1e-10
 # F_bal and τ: the QP's solution is a linear function of its inputs on the active set, so their
 # round-off reaches F_bal amplified by the conditioning of the scaled KKT system (Q spans 1e-3..1);
