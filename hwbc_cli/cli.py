@@ -73,6 +73,21 @@ def _logging(debug: bool) -> None:
     root.propagate = False
 
 
+def _compile_kernels_once(robot: str) -> None:
+    """On a machine whose numba cache is empty, compile the kernels here, with a note, instead of
+    stalling every run's progress bar (and, with --jobs, compiling once per process)."""
+    from . import kernels
+    from .bench import compile_kernels
+
+    if kernels.cached() is not False:
+        return
+    _say("note", "first run on this machine: compiling the controller's kernels (10-25 s, cached afterwards)")
+    try:
+        compile_kernels(robot)
+    except Exception:  # noqa: BLE001 — a broken robot is reported by its runs, with their status
+        pass
+
+
 @app.command("list")
 def list_robots(
     robots: Annotated[Path | None, typer.Option(help="robots folder (default: robots/ of hwbc)")] = None,
@@ -163,6 +178,7 @@ def run(
         raise _bad_input(exc, debug) from None
     pairs = [(s, v) for s in loaded for v in (variant or s.variants)]
     signal.signal(signal.SIGTERM, _sigterm_as_interrupt)
+    _compile_kernels_once(robot or pairs[0][0].robot)
     columns = (TextColumn("{task.description:<32}"), BarColumn(), TextColumn("{task.percentage:>5.1f}%"),
                TimeElapsedColumn())  # fmt: skip
     with Progress(*columns, console=err_console, transient=False) as bar:

@@ -14,6 +14,7 @@ first; T, T⁻¹ the CoM-coordinate transform; J̃ = J T⁻¹; M̃⁻¹ = T M⁻
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -303,3 +304,18 @@ def qp_result(A, lb, ub, z, z_d, D, G, r_sum, tol):
     F_bal = x / D
     Xi_F = G @ F_bal + r_sum
     return viol <= tol * scale, F_bal, Xi_F
+
+
+# The kernels the Python side calls (the others are compiled into them).
+ENTRY_POINTS = (com_coordinates, cartesian_wrench, posture_torque, hierarchy_columns, null_space_torque,
+                wrench_map, qp_rows, qp_result)  # fmt: skip
+
+
+def cached() -> bool | None:
+    """Whether numba's disk cache holds compiled code of every entry point (None: unknown, numba's
+    cache is not laid out as expected)."""
+    try:
+        caches: list[Any] = [getattr(k, "_cache") for k in ENTRY_POINTS]  # noqa: B009
+        return all(bool(c._cache_file._load_index()) for c in caches)
+    except Exception:  # internals of numba.core.caching; the answer is only used for a message
+        return None

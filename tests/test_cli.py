@@ -96,3 +96,22 @@ def test_run_writes_exactly_the_contract_files_and_compare_reads_them(tmp_path):
     assert cmp.returncode == 0, cmp.stderr
     assert "| com_step | hand_r_pos_err [m] | peak |" in cmp.stdout
     assert "not run" in cmp.stdout  # claims needing the other variants are not faked
+
+
+@pytest.mark.slow
+def test_a_cold_kernel_cache_is_compiled_once_with_a_note(tmp_path):
+    """With an empty numba cache (NUMBA_CACHE_DIR takes precedence over the in-tree one), `hwbc run`
+    says it compiles, fills the cache, and runs; the second run finds the cache and says nothing."""
+    path = short_scenario(tmp_path, **{"variants: [int_over_com, com_over_int, hro]": "variants: [hro]"})
+    env = {**os.environ, "COLUMNS": "200", "MPLBACKEND": "Agg", "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    runs = [
+        subprocess.run(
+            [*HWBC, "run", str(path), "--out", str(tmp_path / f"out{k}")],
+            cwd=ROOT, capture_output=True, text=True, env=env, timeout=900,
+        )
+        for k in range(2)
+    ]  # fmt: skip
+    assert [r.returncode for r in runs] == [0, 0], runs[0].stderr + runs[1].stderr
+    assert "compiling the controller's kernels" in runs[0].stderr
+    assert "compiling" not in runs[1].stderr
+    assert list((tmp_path / "cache").rglob("*.nbi"))
