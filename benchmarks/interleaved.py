@@ -1,11 +1,14 @@
 """Before/after benchmark of the controller tick, interleaved in one process.
 
-    .venv/bin/python benchmarks/interleaved.py --before REV [--ticks 5000] [--rounds 2] [--out FILE]
+    .venv/bin/python benchmarks/interleaved.py --before REV [--ticks 5000] [--rounds 2] [--solo] [--out FILE]
 
 The package as committed at REV is exported with `git archive` into a temporary folder under the
 name `hwbc_before` (its imports rewritten), and both codes run through this checkout's
 `hwbc_cli.bench` (same plant, same phases) in lockstep: one tick of the old code's closed loop,
-one of the new code's, and so on, so that the host's slow and fast phases hit both alike. Prints a markdown table (median / p99 µs per part, RTF, and the
+one of the new code's, and so on, so that the host's slow and fast phases hit both alike. Both
+closed loops then share the caches, which inflates both codes' absolute times (each tick finds the
+other loop's data in the cache): --solo instead runs one code's whole closed loop, then the other's,
+per variant and round (absolute times as `hwbc bench` measures them, ratios more exposed to drift). Prints a markdown table (median / p99 µs per part, RTF, and the
 before/after ratio of the median tick); --out also writes the raw results as JSON.
 """
 
@@ -56,6 +59,7 @@ def main() -> None:
     ap.add_argument("--before", required=True, help="git revision of the code to compare with")
     ap.add_argument("--ticks", type=int, default=5000)
     ap.add_argument("--rounds", type=int, default=2)
+    ap.add_argument("--solo", action="store_true", help="alternate whole runs instead of ticks")
     ap.add_argument("--out", type=Path, help="write the raw results here (JSON)")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
@@ -65,13 +69,24 @@ def main() -> None:
         before_params = importlib.import_module("hwbc_before.params").ControllerParams
         before_robot = importlib.import_module("hwbc_before.robot").load_robot("toro", robots_dir())
         after_robot = load_robot("toro")
-        raw: dict = {"machine": machine(), "before": args.before, "ticks": args.ticks, "rounds": []}
+        mode = "solo" if args.solo else "lockstep"
+        raw: dict = {
+            "machine": machine(),
+            "before": args.before,
+            "ticks": args.ticks,
+            "mode": mode,
+            "rounds": [],
+        }
         for r in range(args.rounds):
             rnd: dict = {}
             for variant in VARIANTS:
                 before = BenchRun(before_robot, variant, before_params(), before_ctrl)
                 after = BenchRun(after_robot, variant, ControllerParams(), Controller)
-                run_lockstep([before, after], args.ticks)
+                if args.solo:
+                    run_lockstep([before], args.ticks)
+                    run_lockstep([after], args.ticks)
+                else:
+                    run_lockstep([before, after], args.ticks)
                 rnd[variant] = {"before": before.result(PHASES), "after": after.result(PHASES)}
                 print(f"round {r + 1}, {variant}: done", file=sys.stderr)
             raw["rounds"].append(rnd)
@@ -80,7 +95,7 @@ def main() -> None:
         f"Machine: {m['nproc']} × {m['cpu']}, Python {m['python']}, OPENBLAS_NUM_THREADS={m['OPENBLAS_NUM_THREADS']}"
     )
     print(
-        f"before = {args.before}, after = this checkout; {args.ticks} ticks per phase; cells median / p99 µs\n"
+        f"before = {args.before}, after = this checkout, {raw['mode']}; {args.ticks} ticks per phase; cells median / p99 µs\n"
     )
     for r, rnd in enumerate(raw["rounds"], 1):
         print(f"### Round {r}\n")
