@@ -79,14 +79,21 @@ def write_atomic(path: Path, data: str | bytes) -> None:
         raise
 
 
-def git_revision() -> str:
+# What a run's result depends on in the checkout; changes elsewhere (results/ itself, docs) do not
+# make a run "-dirty".
+SOURCES = ("hwbc_cli", "robots", "scenarios", "pyproject.toml")
+
+
+def git_revision(root: Path | None = None) -> str:
+    """HEAD of the checkout (hwbc's own by default), with "-dirty" if a tracked file of SOURCES
+    differs from it."""
     try:
-        root = Path(__file__).resolve().parent.parent
+        root = root or Path(__file__).resolve().parent.parent
         out = subprocess.run(
             ["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5
         )
-        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
-                               capture_output=True, text=True, timeout=5)  # fmt: skip
+        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no",
+                                "--", *SOURCES], capture_output=True, text=True, timeout=5)  # fmt: skip
         return (
             out.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
             if out.returncode == 0

@@ -477,3 +477,28 @@ def test_the_same_scenario_twice_gives_identical_results_but_for_tick_times(tmp_
     timing = ("started", "wall_time_s", "tick_us")
     info_a, info_b = ({k: v for k, v in _run_json(d / "hro").items() if k not in timing} for d in (a, b))
     assert info_a == info_b
+
+
+def test_run_json_revision_is_dirty_only_when_the_sources_differ(tmp_path):
+    """Writing results (tracked files under results/) must not mark the next run "-dirty"; a changed
+    source file must."""
+    import subprocess
+
+    from hwbc_cli.runner import git_revision
+
+    def git(*args):
+        subprocess.run(["git", "-C", str(tmp_path), *args], check=True, capture_output=True)
+
+    for f in ("hwbc_cli/a.py", "results/s/summary.csv", "README.md"):
+        (tmp_path / f).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / f).write_text("0\n")
+    git("init", "-q")
+    git("add", "-A")
+    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "x")
+    head = git_revision(tmp_path)
+    assert len(head) == 40 and not head.endswith("-dirty")
+    (tmp_path / "results/s/summary.csv").write_text("1\n")
+    (tmp_path / "README.md").write_text("1\n")
+    assert git_revision(tmp_path) == head
+    (tmp_path / "hwbc_cli/a.py").write_text("1\n")
+    assert git_revision(tmp_path) == head + "-dirty"
