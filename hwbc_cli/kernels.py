@@ -1,11 +1,16 @@
-"""Compiled (numba) kernels of the controller tick: the same formulas as dynamics.py, tasks.py,
-hierarchy.py and wrench_qp.FixedWrenchQP, without the ~100 small numpy calls per tick that cost
-more than their arithmetic (issue "Speed", benchmarks/).
+"""Compiled (numba) kernels of the controller tick: the arithmetic behind dynamics.py, tasks.py,
+hierarchy.py and wrench_qp.FixedWrenchQP (the one implementation of each formula; those modules
+call it), without the ~100 small numpy calls per tick that cost more than their arithmetic
+(issue "Speed", benchmarks/).
 
 Each kernel takes and returns plain float64 arrays. They are compiled on first use and cached on
 disk (numba `cache=True`, in __pycache__ or numba's user cache), so only the first run on a machine
-pays the compile time (~10 s). tests/test_fast_path.py holds every kernel to the explicit formulas
-(explicit projectors, explicit inverses) at seeded random states.
+pays the compile time (10-25 s; `make install` pays it). NUMBA_DISABLE_JIT=1 runs them as plain
+Python. tests/test_fast_path.py holds the tick to the explicit formulas (explicit projectors,
+explicit inverses) at seeded random states.
+
+fastmath allows reassociation and fused multiply-adds only (no assumptions about NaN or inf), so
+reductions vectorize; the results differ from a fixed summation order by round-off.
 
 Notation as in dynamics.py: nv = 6 + n, J (6k, nv) LOCAL_WORLD_ALIGNED frame Jacobians, the feet
 first; T, T⁻¹ the CoM-coordinate transform; J̃ = J T⁻¹; M̃⁻¹ = T M⁻¹ Tᵀ.
