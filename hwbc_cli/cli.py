@@ -17,7 +17,7 @@ from rich.table import Table
 from rich.text import Text
 from rich.traceback import Traceback
 
-from .errors import HwbcError
+from .errors import HwbcError, interrupt_in
 
 app = typer.Typer(
     no_args_is_help=True,
@@ -84,8 +84,9 @@ def _compile_kernels_once(robot: str) -> None:
     _say("note", "first run on this machine: compiling the controller's kernels (10-25 s, cached afterwards)")
     try:
         compile_kernels(robot)
-    except Exception:  # noqa: BLE001 — a broken robot is reported by its runs, with their status
-        pass
+    except Exception as exc:  # a broken robot is reported by its runs, with their status
+        if (interrupt := interrupt_in(exc)) is not None:
+            raise interrupt from None
 
 
 @app.command("list")
@@ -310,3 +311,8 @@ def main() -> None:
     except HwbcError as exc:  # last resort: library errors are bad input unless handled above
         _say("error", str(exc))
         raise SystemExit(2) from None
+    except Exception as exc:  # Ctrl-C during a compiled kernel arrives wrapped (errors.interrupt_in)
+        if interrupt_in(exc) is None:
+            raise
+        err_console.print("Aborted!")  # what click says for a plain KeyboardInterrupt
+        raise SystemExit(1) from None

@@ -19,3 +19,19 @@ class QPError(HwbcError):
 
 class SimulationError(HwbcError):
     """The plant was asked to do something it must refuse (e.g. apply a non-finite torque)."""
+
+
+def interrupt_in(exc: BaseException) -> KeyboardInterrupt | None:
+    """The KeyboardInterrupt (Ctrl-C, or SIGTERM as the CLI raises it) behind exc, if any.
+
+    A signal that arrives while a compiled kernel (kernels.py) runs does not surface as itself:
+    CPython wraps it as SystemError("... returned a result with an exception set") with the
+    KeyboardInterrupt as its cause. Whoever handles KeyboardInterrupt must look through that."""
+    seen: set[int] = set()
+    e: BaseException | None = exc
+    while e is not None and id(e) not in seen:
+        if isinstance(e, KeyboardInterrupt):
+            return e
+        seen.add(id(e))
+        e = e.__cause__ or e.__context__
+    return None

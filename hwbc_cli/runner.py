@@ -27,6 +27,7 @@ import pinocchio as pin
 
 from . import __version__
 from .controller import Controller, Reference
+from .errors import interrupt_in
 from .metrics import position_error, rotation_error, summarize
 from .robot import Robot, load_robot
 from .scenario import Scenario
@@ -237,15 +238,18 @@ def run(
                 break
             if progress is not None and k % 200 == 0:
                 progress(k / n_total)
+    except Exception as exc:  # one run's failure must not end the batch: record it
+        t_end = plant.t if plant is not None else float("nan")
+        if (interrupt := interrupt_in(exc)) is not None:  # a signal during a compiled kernel
+            status, reason = "interrupted", f"interrupted ({str(interrupt) or 'SIGINT'}) at t = {t_end:.3f} s"
+        else:
+            log.debug("run %s/%s failed", scenario.name, variant, exc_info=True)
+            where = f" at t = {t_end:.3f} s" if math.isfinite(t_end) else ""
+            status, reason = "error", f"{type(exc).__name__}{where}: {exc}"
+            trace = traceback.format_exc()
     except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM turned into KeyboardInterrupt("SIGTERM") by the CLI
         t_end = plant.t if plant is not None else float("nan")
         status, reason = "interrupted", f"interrupted ({str(exc) or 'SIGINT'}) at t = {t_end:.3f} s"
-    except Exception as exc:  # one run's failure must not end the batch: record it
-        log.debug("run %s/%s failed", scenario.name, variant, exc_info=True)
-        t_end = plant.t if plant is not None else float("nan")
-        where = f" at t = {t_end:.3f} s" if math.isfinite(t_end) else ""
-        status, reason = "error", f"{type(exc).__name__}{where}: {exc}"
-        trace = traceback.format_exc()
     if status == "ok" and plant is not None:
         t_end = plant.t
     if robot is not None and rows:

@@ -502,3 +502,42 @@ def test_run_json_revision_is_dirty_only_when_the_sources_differ(tmp_path):
     assert git_revision(tmp_path) == head
     (tmp_path / "hwbc_cli/a.py").write_text("1\n")
     assert git_revision(tmp_path) == head + "-dirty"
+
+
+def test_a_signal_during_a_compiled_kernel_counts_as_an_interruption(tmp_path, monkeypatch):
+    """A signal that lands inside a numba kernel surfaces as SystemError("... returned a result with
+    an exception set") caused by the KeyboardInterrupt (seen in CI: a SIGINT test recorded `error`).
+    The run must still be `interrupted`, with its partial data, and a plain error stay an error."""
+    from hwbc_cli import runner
+    from hwbc_cli.errors import interrupt_in
+    from hwbc_cli.scenario import load_scenario
+
+    scenario = load_scenario(short_scenario(tmp_path), ROOT / "robots")
+    real_tick = runner.Controller.tick
+    calls = {"n": 0}
+
+    def tick(self, q, v, ref, cause):
+        calls["n"] += 1
+        if calls["n"] == 700:
+            try:
+                raise cause
+            except BaseException as exc:
+                raise SystemError("CPUDispatcher(...) returned a result with an exception set") from exc
+        return real_tick(self, q, v, ref)
+
+    cases = (
+        (KeyboardInterrupt("SIGTERM"), "interrupted", "interrupted (SIGTERM)"),
+        (ValueError("boom"), "error", "SystemError"),
+    )
+    for cause, status, reason in cases:
+        calls["n"] = 0
+        monkeypatch.setattr(
+            runner.Controller, "tick", lambda self, q, v, ref, c=cause: tick(self, q, v, ref, c)
+        )
+        rec = runner.run(scenario, "hro", tmp_path / status)
+        info = _run_json(tmp_path / status / "com_step" / "hro")
+        assert rec.status == info["status"] == status, info["reason"]
+        assert info["reason"].startswith(reason), info["reason"]
+        assert abs(info["t_end"] - (0.699 - scenario.settle_time)) < 2e-3
+        assert (tmp_path / status / "com_step" / "hro" / "timeseries.csv").is_file()
+    assert interrupt_in(ValueError()) is None
