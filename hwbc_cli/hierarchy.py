@@ -73,7 +73,8 @@ def task_columns(
     J_all M̃⁻¹ J_allᵀ = L Lᵀ and its Cholesky factor is the leading block L_i of L. Forward
     substitution with L gives L_i⁻¹ b for every level at once; zeroing the rows below m_i and
     back-substituting with Lᵀ gives Λ_i (J_aug,i M̃⁻¹ w_i) padded with zeros. The products are
-    formed in pinocchio's coordinates, where the frame Jacobians are sparse (kernels.hierarchy_columns).
+    formed in pinocchio's coordinates, K M⁻¹ Kᵀ = J̃ M̃⁻¹ J̃ᵀ, so M̃⁻¹ is never formed
+    (kernels.hierarchy_columns).
     """
     n = d.T.shape[0] - 6
     n_int = len(F["int"])

@@ -297,18 +297,21 @@ def qp_result(A, lb, ub, z, z_d, D, G, r_sum, tol):
     Ξ F = G F_bal + r_sum (its last n entries are −τ, its first six the left side of eq. 11)."""
     m, nx = A.shape
     x = z + z_d
+    F_bal = x / D
+    Xi_F = G @ F_bal + r_sum
     scale = 1.0
     for j in range(nx):
+        if not math.isfinite(x[j]):  # checked first: max() and comparisons do not propagate NaN
+            return False, F_bal, Xi_F
         scale = max(scale, abs(x[j]))
-    viol = -np.inf
+    ok = True
     for i in range(m):
         a = 0.0
         for j in range(nx):
             a += A[i, j] * z[j]
-        viol = max(viol, lb[i] - a, a - ub[i])
-    F_bal = x / D
-    Xi_F = G @ F_bal + r_sum
-    return viol <= tol * scale, F_bal, Xi_F
+        if not (lb[i] - a <= tol * scale and a - ub[i] <= tol * scale):
+            ok = False
+    return ok, F_bal, Xi_F
 
 
 # The kernels the Python side calls (the others are compiled into them).

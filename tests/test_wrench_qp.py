@@ -234,3 +234,20 @@ def test_qpoases_prints_nothing(capfd):
         qp.solve(replace(p, tau_max=np.full(N_JOINTS, 1e-3)))  # runs every stage
     out, err = capfd.readouterr()
     assert out == "" and err == ""
+
+
+def test_qp_check_rejects_non_finite_and_violating_solutions():
+    """kernels.qp_result accepts z only if it is finite and every row of A z is within its bounds
+    up to tol · max(1, |z + z_d|∞); a rejected z sends FixedWrenchQP to the staged solver."""
+    from hwbc_cli import kernels
+
+    A, lb, ub = np.eye(2), np.zeros(2), np.ones(2)
+    z_d, D, G, r = np.zeros(2), np.ones(2), np.eye(2), np.zeros(2)
+
+    def ok(z):
+        return kernels.qp_result(A, lb, ub, np.array(z), z_d, D, G, r, 1e-6)[0]
+
+    assert ok([0.5, 0.5]) and ok([1.0 + 5e-7, 0.0])
+    assert not ok([1.0 + 2e-6, 0.0]) and not ok([0.5, -2e-6])
+    for bad in (np.nan, np.inf, -np.inf):
+        assert not ok([bad, 0.5]) and not ok([0.5, bad])
