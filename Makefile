@@ -17,7 +17,7 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[dev]'
 	@echo "compiling the controller's numba kernels (cached afterwards)"
-	$(PY) -c 'from hwbc_cli.bench import compile_kernels as c; print(f"  {c():.1f} s")'
+	$(PY) -c 'from hwbc_cli.control.controller import compile_kernels as c; print(f"  {c():.1f} s")'
 	touch $(STAMP)
 
 install: $(STAMP)  ## create .venv (if missing) and install hwbc with its dev tools

@@ -27,10 +27,11 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from hwbc_cli.bench import PARTS, PHASES, BenchRun, machine, run_lockstep  # noqa: E402
-from hwbc_cli.controller import Controller  # noqa: E402
-from hwbc_cli.params import VARIANTS, ControllerParams  # noqa: E402
-from hwbc_cli.robot import load_robot, robots_dir  # noqa: E402
+from hwbc_cli.control.controller import Controller  # noqa: E402
+from hwbc_cli.control.params import ControllerParams  # noqa: E402
+from hwbc_cli.control.variants import VARIANTS  # noqa: E402
+from hwbc_cli.experiment.bench import PARTS, PHASES, BenchRun, machine, run_lockstep  # noqa: E402
+from hwbc_cli.model.robot import load_robot, robots_dir  # noqa: E402
 
 
 def export_package(rev: str, dest: Path, name: str = "hwbc_before") -> None:

@@ -5,6 +5,7 @@ Exit codes: 0 all runs ok; 1 a run fell or failed; 2 bad input (nothing written)
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import signal
@@ -17,7 +18,7 @@ from rich.table import Table
 from rich.text import Text
 from rich.traceback import Traceback
 
-from .errors import HwbcError, interrupt_in
+from hwbc_cli.errors import HwbcError, interrupt_in
 
 app = typer.Typer(
     no_args_is_help=True,
@@ -76,8 +77,8 @@ def _logging(debug: bool) -> None:
 def _compile_kernels_once(robot: str) -> None:
     """On a machine whose numba cache is empty, compile the kernels here, with a note, instead of
     stalling every run's progress bar (and, with --jobs, compiling once per process)."""
-    from . import kernels
-    from .bench import compile_kernels
+    from hwbc_cli.control import kernels
+    from hwbc_cli.control.controller import compile_kernels
 
     if kernels.cached() is not False:
         return
@@ -96,7 +97,7 @@ def list_robots(
 ) -> None:
     """List the robots with their actuated joints, mass and height."""
     _logging(debug)
-    from .robot import available_robots, load_robot, robots_dir, straight_height
+    from hwbc_cli.model.robot import available_robots, load_robot, robots_dir, straight_height
 
     root = robots or robots_dir()
     names = available_robots(root)
@@ -115,12 +116,11 @@ def list_robots(
     console.print(table)
 
 
-def _load(paths: list[Path], debug: bool):  # type: ignore[no-untyped-def]
-    from .robot import robots_dir
-    from .scenario import load_scenarios
+def _load(paths: list[Path], debug: bool, robot: str | None = None):  # type: ignore[no-untyped-def]
+    from hwbc_cli.experiment.scenario import load_scenarios
 
     try:
-        return load_scenarios(paths, robots_dir())
+        return load_scenarios(paths, robot=robot)
     except HwbcError as exc:
         raise _bad_input(exc, debug) from None
 
@@ -146,45 +146,57 @@ def run(
     debug: Annotated[bool, typer.Option(help="show tracebacks")] = False,
 ) -> None:
     """Run scenarios in MuJoCo; write time series, run.json, summary.csv and figures."""
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-
-    from .batch import run_batch
-    from .hierarchy import get_variant
-    from .robot import available_robots, robots_dir
-    from .scenario import check_robot
+    from hwbc_cli.run.base import run_batch
 
     _logging(debug)
-    loaded = _load(scenarios, debug)
+    loaded = _load(scenarios, debug, robot)
     variant = list(dict.fromkeys(variant or []))  # a variant given twice runs once
     try:  # every check before anything is written: bad input leaves no folder behind
-        for v in variant:
-            get_variant(v)
-        for s in loaded:
-            missing = [v for v in variant if v not in s.variants]
-            if missing:
-                raise HwbcError(
-                    f"{s.path}: --variant {', '.join(missing)}: the scenario lists only {', '.join(s.variants)} "
-                    "(add it to the scenario's `variants` to run it)"
-                )
-        if robot is not None:
-            known = available_robots()
-            if robot not in known:
-                raise HwbcError(
-                    f"--robot: unknown robot '{robot}' (robots in {robots_dir()}: {', '.join(known) or 'none'})"
-                )
-            for s in loaded:
-                check_robot(s, robot, robots_dir())
+        _check_variants(loaded, variant)
         _check_out(out)
     except HwbcError as exc:
         raise _bad_input(exc, debug) from None
     pairs = [(s, v) for s in loaded for v in (variant or s.variants)]
     signal.signal(signal.SIGTERM, _sigterm_as_interrupt)
-    _compile_kernels_once(robot or pairs[0][0].robot)
+    _compile_kernels_once(pairs[0][0].robot)
+    with _progress_bar(pairs) as update:
+        records = run_batch(pairs, out, jobs, update)
+    _results_table(records, out)
+    _stale_notes(loaded, records, out)
+    if len(records) < len(pairs):
+        _say("warning", f"interrupted: {len(pairs) - len(records)} of {len(pairs)} runs were not started")
+    if any(r.status != "ok" for r in records) or len(records) < len(pairs):
+        raise typer.Exit(code=1)
+
+
+def _check_variants(loaded, variants: list[str]) -> None:  # type: ignore[no-untyped-def]
+    """Every --variant is known and listed by every scenario."""
+    from hwbc_cli.control.variants import get_variant
+
+    for v in variants:
+        get_variant(v)
+    for s in loaded:
+        missing = [v for v in variants if v not in s.variants]
+        if missing:
+            raise HwbcError(
+                f"{s.path}: --variant {', '.join(missing)}: the scenario lists only {', '.join(s.variants)} "
+                "(add it to the scenario's `variants` to run it)"
+            )
+
+
+@contextlib.contextmanager
+def _progress_bar(pairs):  # type: ignore[no-untyped-def]
+    """A bar per run on stderr; yields update(run key, fraction)."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
     columns = (TextColumn("{task.description:<32}"), BarColumn(), TextColumn("{task.percentage:>5.1f}%"),
                TimeElapsedColumn())  # fmt: skip
     with Progress(*columns, console=err_console, transient=False) as bar:
         tasks = {f"{s.name}/{v}": bar.add_task(f"{s.name}/{v}", total=1.0) for s, v in pairs}
-        records = run_batch(pairs, out, robot, jobs, lambda key, f: bar.update(tasks[key], completed=f))
+        yield lambda key, f: bar.update(tasks[key], completed=f)
+
+
+def _results_table(records, out: Path) -> None:  # type: ignore[no-untyped-def]
     table = Table(title=f"results in {out}")
     for col in ("scenario", "variant", "status", "reason", "folder"):
         table.add_column(col)
@@ -192,11 +204,6 @@ def run(
         color = "green" if r.status == "ok" else "red"
         table.add_row(r.scenario, r.variant, Text(r.status, style=color), Text(r.reason), str(r.folder))
     console.print(table)
-    _stale_notes(loaded, records, out)
-    if len(records) < len(pairs):
-        _say("warning", f"interrupted: {len(pairs) - len(records)} of {len(pairs)} runs were not started")
-    if any(r.status != "ok" for r in records) or len(records) < len(pairs):
-        raise typer.Exit(code=1)
 
 
 def _check_out(out: Path) -> None:
@@ -216,12 +223,14 @@ def _stale_notes(loaded, records, out: Path) -> None:  # type: ignore[no-untyped
     """Say which variant results in each summary.csv did not come from this invocation (folders of
     another configuration are left out, with a warning, by finish_scenario): a rerun never mixes
     old and new results silently."""
-    from .runner import git_revision, summary_sources
+    from hwbc_cli.results.provenance import git_revision
+    from hwbc_cli.results.store import ResultsStore
 
     ran = {(r.scenario, r.variant) for r in records}
     rev = None
+    store = ResultsStore(out)
     for s in loaded:
-        included, _ = summary_sources(s, out)
+        included, _ = store.sources(s)
         for v, info in included.items():
             if (s.name, v) in ran:
                 continue
@@ -242,8 +251,8 @@ def compare(
     debug: Annotated[bool, typer.Option(help="show tracebacks")] = False,
 ) -> None:
     """Scenario × variant table of the key metrics, with the paper's claims checked."""
-    from .compare import compare as build
-    from .compare import to_markdown
+    from hwbc_cli.results.compare import compare as build
+    from hwbc_cli.results.compare import to_markdown
 
     _logging(debug)
     if format not in ("table", "md", "csv"):
@@ -289,9 +298,9 @@ def bench(
     import dataclasses
     import json
 
-    from .bench import format_table, run_bench
-    from .hierarchy import get_variant
-    from .params import QP_BACKENDS, VARIANTS, ControllerParams
+    from hwbc_cli.control.params import QP_BACKENDS, ControllerParams
+    from hwbc_cli.control.variants import VARIANTS, get_variant
+    from hwbc_cli.experiment.bench import format_table, run_bench
 
     try:
         for v in variant or []:

@@ -1,8 +1,9 @@
-"""Strict readers of composed YAML nodes: every error is a ScenarioError ``file:line: field.path: msg``.
+"""Strict readers of composed YAML nodes: every error names ``file:line: field.path: msg``.
 
 `compose_file` reads a file (UTF-8, size-limited) into a node tree; `NodeReader` turns nodes into typed
 values (mappings with known keys, finite numbers, strings from a set of choices, lists of names, vectors)
-and names the node's line and field path when a value is not allowed. scenario.py builds on it.
+and names the node's line and field path when a value is not allowed. The robot spec (model/spec.py,
+ModelError) and the scenario reader (experiment/scenario.py, ScenarioError) build on it.
 """
 
 from __future__ import annotations
@@ -17,14 +18,26 @@ from typing import Any, NoReturn
 import yaml
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
-from hwbc_cli.errors import ScenarioError
+from hwbc_cli.errors import HwbcError, ScenarioError
 
 _PLAIN_NUMBER_RE = re.compile(r"[-+]?(\d[\d_]*\.?\d*|\.\d+)([eE][-+]?\d+)?\Z")
 _TAG = "tag:yaml.org,2002:"
 
 
-def compose_file(path: Path, file: str, max_bytes: int) -> Node | None:
-    """The node tree of the YAML file `path` (None if it is empty); `file` is its name in messages."""
+def compose_file(
+    path: Path, file: str, max_bytes: int, error: type[HwbcError] = ScenarioError
+) -> Node | None:
+    """The node tree of the YAML file `path` (None if it is empty); `file` is its name in messages.
+    Every problem is raised as `error`."""
+    try:
+        return _compose(path, file, max_bytes)
+    except ScenarioError as e:
+        if error is ScenarioError:
+            raise
+        raise error(str(e)) from None
+
+
+def _compose(path: Path, file: str, max_bytes: int) -> Node | None:
     try:
         size = path.stat().st_size
         if not path.is_file():
@@ -78,11 +91,13 @@ def show(node: Node) -> str:
 class NodeReader:
     """Walks a composed node tree; every node keeps its line for the error message."""
 
+    error: type[HwbcError] = ScenarioError  # what fail() raises
+
     def __init__(self, file: str) -> None:
         self.file = file
 
     def fail(self, node: Node, path: str, msg: str) -> NoReturn:
-        raise ScenarioError(f"{self.file}:{node.start_mark.line + 1}: {path or '(top level)'}: {msg}")
+        raise self.error(f"{self.file}:{node.start_mark.line + 1}: {path or '(top level)'}: {msg}")
 
     # -- typed leaves --------------------------------------------------------------------------------------
     def mapping(

@@ -6,11 +6,11 @@ from pathlib import Path
 
 import pandas as pd
 
-from hwbc_cli.batch import run_batch
-from hwbc_cli.compare import load_results
-from hwbc_cli.robot import robots_dir
-from hwbc_cli.runner import RunRecord
-from hwbc_cli.scenario import load_scenarios
+from hwbc_cli.experiment.scenario import load_scenarios
+from hwbc_cli.model.robot import robots_dir
+from hwbc_cli.results.compare import load_results
+from hwbc_cli.results.store import RunRecord
+from hwbc_cli.run.base import run_batch
 
 ROOT = Path(__file__).resolve().parent.parent
 

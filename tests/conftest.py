@@ -12,7 +12,7 @@ import numpy as np  # noqa: E402
 import pinocchio as pin  # noqa: E402
 import pytest  # noqa: E402
 
-from hwbc_cli.robot import Robot, load_robot  # noqa: E402
+from hwbc_cli.model.robot import Robot, load_robot  # noqa: E402
 
 # Two engines computing the same rigid-body quantities: agreement is limited by round-off only.
 ROUNDOFF_REL = 1e-9

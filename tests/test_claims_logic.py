@@ -6,7 +6,7 @@ import math
 
 import pandas as pd
 
-from hwbc_cli.claims import CLAIMS, evaluate
+from hwbc_cli.results.claims import CLAIMS, evaluate
 
 
 def _summary(values: dict[str, float], scenario: str, quantity: str, stat: str) -> pd.DataFrame:

@@ -7,10 +7,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from hwbc_cli.controller import Controller
-from hwbc_cli.params import VARIANTS
-from hwbc_cli.scenario import Load
-from hwbc_cli.sim import Plant
+from hwbc_cli.control.controller import Controller
+from hwbc_cli.control.variants import VARIANTS
+from hwbc_cli.experiment.scenario import Load
+from hwbc_cli.plant.plant import Plant
 
 pytestmark = pytest.mark.slow
 
@@ -38,7 +38,7 @@ def simulate(robot, variant, seconds, loads=(), theta_offset=None):
         log["x_c"].append(res.dyn.x_c)
         log["theta"].append(q[7:])
         log["F_cmd"].append(res.F_bal)
-        log["F_meas"].append(plant.foot_wrenches())
+        log["F_meas"].append(plant.contact_wrenches())
         log["status"].append(res.qp_status)
     return ref, {k: np.array(v) for k, v in log.items()}
 
@@ -72,7 +72,7 @@ def test_posture_task_pulls_toward_the_desired_posture(robot, variant):
 
 @pytest.mark.parametrize("variant", VARIANTS)
 def test_holds_five_kilograms_at_each_hand(robot, variant):
-    loads = tuple(Load(frame=h, mass=5.0, onset=0.5) for h in robot.hands.values())
+    loads = tuple(Load(target=h, mass=5.0, onset=0.5) for h in robot.hands)
     ref, log = simulate(robot, variant, 6.0, loads=loads)
     err = np.linalg.norm(log["x_c"] - ref.x_c, axis=1)
     print(f"{variant}: steady-state CoM error under 2 x 5 kg {err[-1000:].mean() * 1e3:.3f} mm")

@@ -6,9 +6,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from conftest import IDENTITY_REL, N_RANDOM_STATES, random_state, rel_err
+from reference import M_t, M_t_inv, g_t, skew
 
-from hwbc_cli import dynamics
-from hwbc_cli.tasks import skew
+from hwbc_cli.control import dynamics
 
 SEEDS = range(N_RANDOM_STATES)
 
@@ -21,19 +21,20 @@ def _dyn(robot, pin_data, seed):
 
 @pytest.mark.parametrize("seed", SEEDS)
 def test_gravity_acts_only_on_com_coordinates(robot, pin_data, seed):
-    _, _, d = _dyn(robot, pin_data, seed)
+    q, _, d = _dyn(robot, pin_data, seed)
     expected = np.zeros(robot.model.nv)
     expected[2] = robot.mass * 9.81
-    assert np.linalg.norm(d.g_t - expected) < IDENTITY_REL * robot.mass * 9.81
+    assert np.linalg.norm(g_t(robot, d, q) - expected) < IDENTITY_REL * robot.mass * 9.81
 
 
 @pytest.mark.parametrize("seed", SEEDS)
 def test_transform_inverse_and_inertia_inverse(robot, pin_data, seed):
-    _, _, d = _dyn(robot, pin_data, seed)
+    q, _, d = _dyn(robot, pin_data, seed)
     eye = np.eye(robot.model.nv)
     assert np.abs(d.T @ d.T_inv - eye).max() < IDENTITY_REL
-    assert np.abs(d.M_t @ d.M_t_inv - eye).max() < 1e3 * IDENTITY_REL  # cond(M̃) ~ 1e3
-    assert rel_err(d.M_t, d.M_t.T) < IDENTITY_REL
+    Mt = M_t(robot, d, q)
+    assert np.abs(Mt @ M_t_inv(d) - eye).max() < 1e3 * IDENTITY_REL  # cond(M̃) ~ 1e3
+    assert rel_err(Mt, Mt.T) < IDENTITY_REL
 
 
 @pytest.mark.parametrize("seed", SEEDS)

@@ -14,10 +14,12 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from conftest import N_RANDOM_STATES, random_state, rel_err
+from reference import solve
 
-from hwbc_cli.controller import Controller, Reference
-from hwbc_cli.params import QP_BACKENDS, VARIANTS, ControllerParams, com_damping
-from hwbc_cli.wrench_qp import WrenchProblem, solve
+from hwbc_cli.control.controller import Controller, Reference
+from hwbc_cli.control.params import QP_BACKENDS, ControllerParams, com_damping
+from hwbc_cli.control.variants import VARIANTS
+from hwbc_cli.control.wrench_qp import WrenchProblem
 
 # Inputs of the QP (G, N_k J_kᵀ F_k, m g₀, the HRO torque): both sides evaluate the same products
 # in another order and with other factorizations (Cholesky of Λ⁻¹ vs explicit inverses of T, M̃
@@ -70,7 +72,7 @@ def reference_inputs(robot, q, v, ref, variant, params):
         )
 
     gn = params.gains
-    hands, feet = list(robot.hands.values()), list(robot.feet.values())
+    hands, feet = list(robot.hands), list(robot.contacts.names)
     hand_gains = (gn.K_hand, gn.D_hand, gn.L_hand, gn.B_hand)
     F_int = np.concatenate([compliance(*pose[h], J[h] @ v, *ref.hands[h], *hand_gains) for h in hands])
     D_c = com_damping(params, robot.mass)

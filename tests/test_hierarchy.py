@@ -5,10 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from conftest import IDENTITY_REL, N_RANDOM_STATES, random_state
+from reference import M_t_inv, null_projector_joint, projector
 
-from hwbc_cli import dynamics
+from hwbc_cli.control import dynamics
+from hwbc_cli.control.hierarchy import task_columns
+from hwbc_cli.control.variants import REGISTRY, get_variant
 from hwbc_cli.errors import HwbcError
-from hwbc_cli.hierarchy import REGISTRY, get_variant, null_projector_joint, projector, task_columns
 
 SEEDS = range(N_RANDOM_STATES)
 
@@ -18,9 +20,9 @@ def _setup(robot, pin_data, seed):
     q, v = robot.state_map.to_pin(qpos, qvel)
     d = dynamics.compute(robot, pin_data, q, v)
     n = robot.n
-    J_bal = np.vstack([d.J_t[f] for f in robot.feet.values()])
+    J_bal = np.vstack([d.J_t[f] for f in robot.contacts.names])
     J = {
-        "int": np.vstack([d.J_t[h] for h in robot.hands.values()]),
+        "int": np.vstack([d.J_t[h] for h in robot.hands]),
         "com": np.hstack([np.eye(6), np.zeros((6, n))]),
         "pose": np.hstack([np.zeros((n, 6)), np.eye(n)]),
     }
@@ -36,9 +38,9 @@ def test_every_level_is_dynamically_consistent(robot, pin_data, seed, name):
     d, J_bal, J, _ = _setup(robot, pin_data, seed)
     J_aug = J_bal
     for k in (*get_variant(name).order, "pose"):
-        N = projector(J_aug, d.M_t_inv)
-        scale = np.linalg.norm(J_aug @ d.M_t_inv)
-        assert np.abs(J_aug @ d.M_t_inv @ N).max() < IDENTITY_REL * scale * 1e2, k  # cond(Λ⁻¹) ~ 1e2
+        N = projector(J_aug, M_t_inv(d))
+        scale = np.linalg.norm(J_aug @ M_t_inv(d))
+        assert np.abs(J_aug @ M_t_inv(d) @ N).max() < IDENTITY_REL * scale * 1e2, k  # cond(Λ⁻¹) ~ 1e2
         assert np.abs(N @ N - N).max() < 1e-8
         J_aug = np.vstack([J_aug, J[k]])
 
@@ -54,7 +56,7 @@ def test_task_columns_equal_the_explicit_projectors(robot, pin_data, seed, name)
     J_aug = J_bal
     for k in (*variant.order, "pose"):
         w = J[k].T @ F[k]
-        slow = projector(J_aug, d.M_t_inv) @ w
+        slow = projector(J_aug, M_t_inv(d)) @ w
         assert np.linalg.norm(r[k] - slow) < IDENTITY_REL * 1e2 * np.linalg.norm(w), k
         J_aug = np.vstack([J_aug, J[k]])
     assert not tau_after.any()

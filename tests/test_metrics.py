@@ -8,7 +8,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from hwbc_cli.metrics import QUANTITIES, SUMMARY_COLUMNS, position_error, rotation_error, summarize
+from hwbc_cli.experiment.quantities import QUANTITIES, position_error, rotation_error
+from hwbc_cli.results.metrics import SUMMARY_COLUMNS, summarize
 
 TOL = 1e-12
 DT = 1e-3

@@ -17,7 +17,9 @@ import yaml
 
 ROBOT_DIR = Path(__file__).resolve().parents[1] / "robots" / "toro"
 CFG = yaml.safe_load((ROBOT_DIR / "robot.yaml").read_text())
-SITES = [*CFG["feet"].values(), *CFG["hands"].values()]
+FEET = {name: c["frame"] for name, c in CFG["contacts"].items()}
+HANDS = dict(CFG["frames"])
+SITES = [*FEET.values(), *HANDS.values()]
 
 
 @pytest.fixture(scope="module")
@@ -59,7 +61,7 @@ def test_total_mass_both_engines(mj, pinmodel):
 
 def test_standing_height_straight_legs(mj):
     m, d = mj
-    for s in CFG["feet"].values():
+    for s in FEET.values():
         assert abs(d.site_xpos[_site(m, s)][2]) < 1e-12
     top = -np.inf
     for g in range(m.ngeom):
@@ -116,8 +118,8 @@ def test_joints_and_motors_match_yaml(mj, pinmodel):
 
 def test_foot_box_is_contact_rectangle(mj):
     m, d = mj
-    rect = CFG["contact_rectangle"]
-    for s in CFG["feet"].values():
+    for name, s in FEET.items():
+        rect = CFG["contacts"][name]
         sid = _site(m, s)
         body = m.site_bodyid[sid]
         Rs = d.site_xmat[sid].reshape(3, 3)
@@ -204,14 +206,14 @@ def test_standing_posture_feet_flat():
         q[model.joints[model.getJointId(k)].idx_q] = v
     assert np.all(q[7:] >= model.lowerPositionLimit[7:]) and np.all(q[7:] <= model.upperPositionLimit[7:])
     pin.framesForwardKinematics(model, data, q)
-    fr = data.oMf[model.getFrameId(CFG["feet"]["right"])]
-    fl = data.oMf[model.getFrameId(CFG["feet"]["left"])]
+    fr = data.oMf[model.getFrameId(FEET["sole_r"])]
+    fl = data.oMf[model.getFrameId(FEET["sole_l"])]
     np.testing.assert_allclose(fr.rotation, np.eye(3), atol=1e-9)
     np.testing.assert_allclose(fl.rotation, np.eye(3), atol=1e-9)
     assert abs(fr.translation[2] - fl.translation[2]) < 1e-12
     com = pin.centerOfMass(model, data, q)
-    assert CFG["contact_rectangle"]["x"][0] < com[0] - fr.translation[0] < CFG["contact_rectangle"]["x"][1]
-    for h in CFG["hands"].values():
+    assert CFG["contacts"]["sole_r"]["x"][0] < com[0] - fr.translation[0] < CFG["contacts"]["sole_r"]["x"][1]
+    for h in HANDS.values():
         p = data.oMf[model.getFrameId(h)].translation
         assert p[0] > 0.3  # in front of the torso
         assert 0.15 < p[2] - q[2] < 0.5  # above the pelvis origin: between waist and chest

@@ -33,7 +33,8 @@ from typer.testing import CliRunner
 
 from hwbc_cli.cli import app
 from hwbc_cli.errors import SimulationError
-from hwbc_cli.runner import LOG_EVERY, write_atomic
+from hwbc_cli.experiment.loop import LOG_EVERY
+from hwbc_cli.results.store import write_atomic
 
 STARTUP_TIMEOUT = 180  # s until a run reports that it simulates; generous for slow machines
 RUN_TIMEOUT = 300
@@ -68,7 +69,7 @@ BAD_FIELDS = {
         "variants: [int_over_com, com_over_int, hro]", "variants: [int-over-com]", "variants:",
         "variants[0]", "is not one of int_over_com, com_over_int, hro",
     ),
-    "misspelt robot": ("robot: toro", "robot: torro", "robot:", "robot", "is not one of toro"),
+    "misspelt robot": ("robot: toro", "robot: torro", "robot:", "robot", "unknown robot 'torro' (robots in"),
     "wrong type": ("duration: 1.5", "duration: [1.5]", "duration:", "duration", "expected a number"),
     "negative duration": ("duration: 1.5", "duration: -1.5", "duration:", "duration", "must be > 0"),
     "zero duration": ("duration: 1.5", "duration: 0", "duration:", "duration", "must be > 0"),
@@ -83,7 +84,7 @@ BAD_FIELDS = {
     "unknown frame": ("  com:", "  hand_x: {}\n  com:", "hand_x", "references.hand_x", "allowed: com, hand_r, hand_l"),
     "unknown load frame": (
         "robot: toro", "robot: toro\nloads: [{frame: hand_x, mass: 5}]", "loads:", "loads[0].frame",
-        "is not one of hand_r, hand_l",
+        "'hand_x' is not a role (hand_r, hand_l, sole_r, sole_l), site or body of robot toro",
     ),
     "malformed YAML": ("duration: 1.5", "duration: 1.5\n  evaluate: [x", "evaluate: [x", "", "invalid YAML"),
 }  # fmt: skip
@@ -145,7 +146,7 @@ def test_bad_options_are_exit_2_and_write_nothing(tmp_path):
     a_file = tmp_path / "a_file"
     a_file.write_text("")
     cases = [
-        (["--robot", "torro"], "--robot: unknown robot 'torro' (robots in"),
+        (["--robot", "torro"], "robot (--robot torro): unknown robot 'torro' (robots in"),
         (["--variant", "hro", "--variant", "int-over-com"], "int_over_com, com_over_int, hro"),
         (["--out", str(a_file)], f"--out: {a_file} exists and is not a folder"),
         (["--out", str(a_file / "sub")], f"--out: {a_file} is not a folder"),
@@ -262,7 +263,8 @@ def broken_robots(tmp_path) -> Path:
     root = tmp_path / "robots"
     shutil.copytree(ROOT / "robots" / "toro", root / "toro")
     (root / "broken").mkdir()
-    shutil.copy(root / "toro" / "robot.yaml", root / "broken" / "robot.yaml")
+    spec = (root / "toro" / "robot.yaml").read_text().replace("name: toro", "name: broken")
+    (root / "broken" / "robot.yaml").write_text(spec)
     (root / "broken" / "toro.xml").write_text("<mujoco><worldbody><body")
     (root / "broken" / "scene.xml").write_text("<mujoco/>")
     return root
@@ -297,13 +299,13 @@ def test_an_exception_in_one_run_is_recorded_as_error_and_the_others_finish(
 
 @pytest.fixture(scope="module")
 def toro():
-    from hwbc_cli.robot import load_robot
+    from hwbc_cli.model.robot import load_robot
 
     return load_robot("toro")
 
 
 def test_non_finite_torque_never_reaches_the_plant(toro):
-    from hwbc_cli.sim import Plant
+    from hwbc_cli.plant.plant import Plant
 
     plant = Plant(toro)
     plant.reset(*toro.standing_mj_state())
@@ -317,7 +319,7 @@ def test_non_finite_torque_never_reaches_the_plant(toro):
 
 
 def test_controller_holds_the_previous_torque_when_the_new_one_is_not_finite(toro, caplog, monkeypatch):
-    from hwbc_cli.controller import Controller
+    from hwbc_cli.control.controller import Controller
 
     monkeypatch.setattr(logging.getLogger("hwbc_cli"), "propagate", True)  # CliRunner tests turn it off
 
@@ -474,7 +476,7 @@ def test_the_same_scenario_twice_gives_identical_results_but_for_tick_times(tmp_
     ts_a, ts_b = ((d / "hro" / "timeseries.csv").read_text() for d in (a, b))
     assert _without_column(ts_a, "tick_us") == _without_column(ts_b, "tick_us")  # text, not a tolerance
     assert ts_a.splitlines()[0] == ts_b.splitlines()[0]
-    timing = ("started", "wall_time_s", "tick_us")
+    timing = ("started", "wall_time_s", "tick_us", "run_id")
     info_a, info_b = ({k: v for k, v in _run_json(d / "hro").items() if k not in timing} for d in (a, b))
     assert info_a == info_b
 
@@ -484,7 +486,7 @@ def test_run_json_revision_is_dirty_only_when_the_sources_differ(tmp_path):
     source file must."""
     import subprocess
 
-    from hwbc_cli.runner import git_revision
+    from hwbc_cli.results.provenance import git_revision
 
     def git(*args):
         subprocess.run(["git", "-C", str(tmp_path), *args], check=True, capture_output=True)
@@ -508,12 +510,13 @@ def test_a_signal_during_a_compiled_kernel_counts_as_an_interruption(tmp_path, m
     """A signal that lands inside a numba kernel surfaces as SystemError("... returned a result with
     an exception set") caused by the KeyboardInterrupt (seen in CI: a SIGINT test recorded `error`).
     The run must still be `interrupted`, with its partial data, and a plain error stay an error."""
-    from hwbc_cli import runner
     from hwbc_cli.errors import interrupt_in
-    from hwbc_cli.scenario import load_scenario
+    from hwbc_cli.experiment import loop
+    from hwbc_cli.experiment.scenario import load_scenario
+    from hwbc_cli.run.job import Job, run_job
 
     scenario = load_scenario(short_scenario(tmp_path), ROOT / "robots")
-    real_tick = runner.Controller.tick
+    real_tick = loop.Controller.tick
     calls = {"n": 0}
 
     def tick(self, q, v, ref, cause):
@@ -532,9 +535,9 @@ def test_a_signal_during_a_compiled_kernel_counts_as_an_interruption(tmp_path, m
     for cause, status, reason in cases:
         calls["n"] = 0
         monkeypatch.setattr(
-            runner.Controller, "tick", lambda self, q, v, ref, c=cause: tick(self, q, v, ref, c)
+            loop.Controller, "tick", lambda self, q, v, ref, c=cause: tick(self, q, v, ref, c)
         )
-        rec = runner.run(scenario, "hro", tmp_path / status)
+        rec = run_job(Job(scenario, "hro"), tmp_path / status)
         info = _run_json(tmp_path / status / "com_step" / "hro")
         assert rec.status == info["status"] == status, info["reason"]
         assert info["reason"].startswith(reason), info["reason"]

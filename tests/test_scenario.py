@@ -13,13 +13,20 @@ from conftest import yaml_paths
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from hwbc_cli.control.params import ControllerParams, Gains
+from hwbc_cli.control.variants import VARIANTS
 from hwbc_cli.errors import ScenarioError
-from hwbc_cli.params import VARIANTS, ControllerParams, Gains
-from hwbc_cli.scenario import Load, TrajectorySpec, load_scenario, load_scenarios
+from hwbc_cli.experiment.scenario import Load, TrajectorySpec, load_scenario, load_scenarios
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = ("com_step", "com_rotation", "hand_step", "hand_trajectory", "hand_loads")
-HANDS = "hands: {right: hand_r, left: hand_l}\n"
+# A minimal robot file: the spec's required keys and an MJCF with the sites and bodies it names.
+SPEC = (
+    "robot_file: r.xml\nscene_file: r.xml\nframes: {hand_r: hand_r, hand_l: hand_l}\n"
+    "contacts: {sole_r: {frame: sole_r, x: [-0.1, 0.1], y: [-0.05, 0.05]}}\ntorque_limits: {j: 1.0}\n"
+)
+MJCF = '<mujoco><worldbody><body name="torso"><site name="hand_r"/><site name="tip"/></body></worldbody></mujoco>'
+
 
 # Line numbers matter: the error tests below replace or delete single lines of this file.
 SINE_R = "    orientation: {kind: ramped_sine, axis: [1, 0, 0], %s, ramp_up: 1, hold: 1, ramp_down: 1}"
@@ -56,10 +63,11 @@ BASE = (
 
 
 def make_robots(root: Path) -> Path:
-    """A fake robots dir: robot.yaml files with hand frames only, independent of the real robot."""
+    """A fake robots dir: minimal robot files (no engine loads them), independent of the real robot."""
     for name in ("minibot", "toro"):
         (root / name).mkdir(parents=True)
-        (root / name / "robot.yaml").write_text(f"name: {name}\n{HANDS}")
+        (root / name / "robot.yaml").write_text(f"name: {name}\n{SPEC}")
+        (root / name / "r.xml").write_text(MJCF)
     (root / "not_a_robot").mkdir()
     return root
 
@@ -209,9 +217,9 @@ def test_plain_exponent_number_is_read_as_number(tmp_path, robots):
             "references.com.position.kind",
             "one of constant, step, ramped_sine",
         ),
-        (2, "robot: tor", 2, "robot", "'tor' is not one of minibot, toro"),
+        (2, "robot: tor", 2, "robot", "unknown robot 'tor'"),
         (11, "  hand_x:", 11, "references.hand_x", "unknown frame; allowed: com, hand_r, hand_l"),
-        (16, "  - {frame: foot, mass: 5.0}", 16, "loads[0].frame", "'foot' is not one of hand_r, hand_l"),
+        (16, "  - {frame: foot, mass: 5.0}", 16, "loads[0].frame", "'foot' is not a role (hand_r, hand_l"),
         (
             3,
             "variants: [int-over-com]",
@@ -277,10 +285,11 @@ def test_binary_and_missing_files(tmp_path, robots):
     assert "no such file" in message(tmp_path / "nope.yaml", robots)
 
 
-def test_robot_without_hands_is_reported(tmp_path, robots):
-    (robots / "minibot" / "robot.yaml").write_text("name: minibot\n")
+def test_robot_without_frames_is_reported(tmp_path, robots):
+    (robots / "minibot" / "robot.yaml").write_text("name: minibot\nrobot_file: r.xml\nscene_file: r.xml\n")
     msg = message(write(tmp_path, BASE), robots)
-    assert msg.startswith(f"{tmp_path / 's.yaml'}:2: robot: ") and "hands" in msg
+    spec = robots / "minibot" / "robot.yaml"
+    assert msg.startswith(f"{tmp_path / 's.yaml'}:2: robot: {spec}:1: frames: required key missing"), msg
 
 
 def test_directory_loads_sorted_and_rejects_empty_or_duplicate(tmp_path, robots):

@@ -8,7 +8,7 @@ import pinocchio as pin
 import pytest
 from conftest import N_RANDOM_STATES, ROUNDOFF_REL, random_state, rel_err
 
-from hwbc_cli.state import quat_wxyz_to_xyzw, quat_xyzw_to_wxyz
+from hwbc_cli.model.state import quat_wxyz_to_xyzw, quat_xyzw_to_wxyz
 
 SEEDS = range(N_RANDOM_STATES)
 

@@ -5,8 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-
-from hwbc_cli.tasks import cartesian_wrench, posture_torque, quat_of, rotation_moment
+from reference import cartesian_wrench, posture_torque, quat_of, rotation_moment
 
 
 def _potential(R, R_d, L):

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from hwbc_cli.scenario import TrajectorySpec
-from hwbc_cli.trajectories import position_offset, rotation_offset
+from hwbc_cli.experiment.scenario import TrajectorySpec
+from hwbc_cli.experiment.trajectories import position_offset, rotation_offset
 
 TOL = 1e-12
 SINE = dict(kind="ramped_sine", frequency=0.5, ramp_up=5.0, hold=5.0, ramp_down=5.0, start=0.5, phase_deg=0.0)

@@ -2,9 +2,10 @@
 
 import numpy as np
 import pytest
+from reference import TORO_CONTACTS, solve
 
+from hwbc_cli.control.wrench_qp import WrenchProblem, WrenchQP, WrenchQPError
 from hwbc_cli.errors import QPError
-from hwbc_cli.wrench_qp import WrenchProblem, WrenchQP, WrenchQPError, solve
 
 MASS, G0, N_JOINTS = 76.4, 9.81, 25
 FEAS_TOL = 1e-6  # constraint violation relative to max(1, |F_bal|_inf)
@@ -34,7 +35,13 @@ def make_problem(seed, *, yaw=0.1, com_y=0.0, tau_max=400.0, r_scale=1.0, tasks=
     r_tasks = {k: scale * rng.standard_normal(6 + N_JOINTS) for k in tasks}
     F_des = np.tile([0, 0, MASS * G0 / 2, 0, 0, 0], 2)
     return WrenchProblem(
-        G, r_tasks, np.array([0, 0, MASS * G0, 0, 0, 0]), np.full(N_JOINTS, tau_max), F_des, Q_DIAG.copy()
+        G,
+        r_tasks,
+        np.array([0, 0, MASS * G0, 0, 0, 0]),
+        np.full(N_JOINTS, tau_max),
+        F_des,
+        Q_DIAG.copy(),
+        **TORO_CONTACTS,
     )
 
 
@@ -239,15 +246,21 @@ def test_qpoases_prints_nothing(capfd):
 def test_qp_check_rejects_non_finite_and_violating_solutions():
     """kernels.qp_result accepts z only if it is finite and every row of A z is within its bounds
     up to tol · max(1, |z + z_d|∞); a rejected z sends FixedWrenchQP to the staged solver."""
-    from hwbc_cli import kernels
+    from hwbc_cli.control import kernels
 
     A, lb, ub = np.eye(2), np.zeros(2), np.ones(2)
     z_d, D, G, r = np.zeros(2), np.ones(2), np.eye(2), np.zeros(2)
 
+    inf = np.full(2, np.inf)
+
     def ok(z):
-        return kernels.qp_result(A, lb, ub, np.array(z), z_d, D, G, r, 1e-6)[0]
+        return kernels.qp_result(A, lb, ub, -inf, inf, np.array(z), z_d, D, G, r, 1e-6)[0]
 
     assert ok([0.5, 0.5]) and ok([1.0 + 5e-7, 0.0])
     assert not ok([1.0 + 2e-6, 0.0]) and not ok([0.5, -2e-6])
     for bad in (np.nan, np.inf, -np.inf):
         assert not ok([bad, 0.5]) and not ok([0.5, bad])
+    # the same check covers box bounds on z (the staged solver's alpha in [0, 1])
+    z = np.array([0.5, 0.5])
+    assert kernels.feasible(A, lb, ub, np.zeros(2), np.ones(2), z, z_d, 1e-6)
+    assert not kernels.feasible(A, lb, ub, np.zeros(2), np.array([0.4, 1.0]), z, z_d, 1e-6)

@@ -4,7 +4,6 @@ overlaid with the paper's legend names."""
 from __future__ import annotations
 
 import io
-from pathlib import Path
 from typing import Any
 
 import matplotlib
@@ -13,8 +12,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from .hierarchy import REGISTRY  # noqa: E402
-from .scenario import Scenario  # noqa: E402
+from hwbc_cli.control.variants import legend_order  # noqa: E402
+from hwbc_cli.experiment.references import primary_signal  # noqa: E402
+from hwbc_cli.experiment.scenario import Scenario  # noqa: E402
 
 YLABELS = {
     "hand_r_pos_err": "Euclidean error of the\nright hand position [m]",
@@ -24,16 +24,13 @@ YLABELS = {
     "com_pos_err": "Euclidean error of the\nCoM position [m]",
     "com_rot_err": "Orientation error of\nthe CoM frame [rad]",
 }
-STYLES = {"hro": ("tab:blue", "-"), "com_over_int": ("tab:green", "--"), "int_over_com": ("tab:red", "-.")}
-PLOT_ORDER = ("hro", "com_over_int", "int_over_com")  # the paper's legend order
 
 
 def scenario_figure(
-    scenario: Scenario, series: dict[str, tuple[pd.DataFrame, dict[str, Any]]], folder: Path
-) -> None:
-    """Write folder/figure.png and figure.pdf. series: variant → (timeseries, run.json)."""
-    from .runner import primary_signal, write_atomic
-
+    scenario: Scenario, series: dict[str, tuple[pd.DataFrame, dict[str, Any]]]
+) -> dict[str, bytes]:
+    """The figure as {"png": bytes, "pdf": bytes}. series: variant → (timeseries, run.json).
+    Variants are drawn in the paper's legend order, each in its registry style (control/variants.py)."""
     label, _ = primary_signal(scenario)
     n = 1 + len(scenario.evaluate)
     fig, axes = plt.subplots(n, 1, sharex=True, figsize=(6.4, 1.9 * n + 0.6))
@@ -41,15 +38,12 @@ def scenario_figure(
     first = first[first["t"] >= 0]
     axes[0].plot(first["t"], first["reference"], color="k")
     axes[0].set_ylabel(label.replace(" [", "\n["))
-    for variant in PLOT_ORDER:
-        if variant not in series:
-            continue
-        df, info = series[variant]
+    for variant in legend_order(list(series)):
+        df, info = series[variant.name]
         df = df[df["t"] >= 0]
-        color, ls = STYLES[variant]
-        name = REGISTRY[variant].label + ("" if info["status"] == "ok" else f" ({info['status']})")
+        name = variant.label + ("" if info["status"] == "ok" else f" ({info['status']})")
         for ax, q in zip(axes[1:], scenario.evaluate, strict=True):
-            ax.plot(df["t"], df[q], color=color, linestyle=ls, label=name)
+            ax.plot(df["t"], df[q], color=variant.color, linestyle=variant.linestyle, label=name)
     for ax, q in zip(axes[1:], scenario.evaluate, strict=True):
         ax.set_ylabel(YLABELS[q])
         ax.set_ylim(bottom=0)
@@ -60,10 +54,12 @@ def scenario_figure(
     axes[-1].set_xlim(0, scenario.duration)
     fig.suptitle(f"{scenario.name}: {scenario.paper}", fontsize=10)
     fig.tight_layout()
+    out = {}
     for ext in ("png", "pdf"):
         buf = io.BytesIO()
         fig.savefig(
             buf, format=ext, dpi=130, metadata={"CreationDate": None} if ext == "pdf" else {"Software": None}
         )
-        write_atomic(folder / f"figure.{ext}", buf.getvalue())
+        out[ext] = buf.getvalue()
     plt.close(fig)
+    return out

@@ -1,8 +1,7 @@
-"""Time series -> errors and the summary table (pure functions, no I/O).
+"""Time series -> the summary table (pure functions, no I/O).
 
-Errors follow DESIGN.md §4: position error is the Euclidean distance, orientation error the angle
-‖log₃(R_dᵀ R)‖ ∈ [0, π]. The summary (DESIGN.md §10, summary.csv) uses the rows with t >= 0 only, i.e.
-after the settling phase.
+The errors are computed by the run loop (experiment/quantities.py). The summary (DESIGN.md §10,
+summary.csv) uses the rows with t >= 0 only, i.e. after the settling phase.
 """
 
 from __future__ import annotations
@@ -13,38 +12,10 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-QUANTITIES: dict[str, str] = {
-    "hand_r_pos_err": "m",
-    "hand_r_rot_err": "rad",
-    "hand_l_pos_err": "m",
-    "hand_l_rot_err": "rad",
-    "com_pos_err": "m",
-    "com_rot_err": "rad",
-}
+from hwbc_cli.experiment.quantities import QUANTITIES
+
 SUMMARY_COLUMNS = ("scenario", "variant", "quantity", "unit", "peak", "rms", "steady_state")
 _TIME_TOL = 1e-9  # s, so a sample exactly at t_end - window is inside the window despite round-off
-
-
-def position_error(x: np.ndarray, x_d: np.ndarray) -> np.ndarray:
-    """‖x − x_d‖ over the last axis. x, x_d: (..., 3) → (...)."""
-    return np.linalg.norm(np.asarray(x, dtype=float) - np.asarray(x_d, dtype=float), axis=-1)
-
-
-def rotation_error(R: np.ndarray, R_d: np.ndarray) -> np.ndarray:
-    """Angle ‖log₃(R_dᵀ R)‖ ∈ [0, π]. R, R_d: (..., 3, 3) → (...).
-
-    θ = atan2(sin θ, cos θ) with sin θ = ‖vee(E − Eᵀ)‖/2 and cos θ = (tr E − 1)/2, E = R_dᵀ R: accurate to
-    round-off over the whole range, where arccos alone loses half the digits near 0 and arcsin near π.
-    """
-    R = np.asarray(R, dtype=float)
-    R_d = np.asarray(R_d, dtype=float)
-    E = np.einsum("...ji,...jk->...ik", R_d, R)
-    vee = np.stack(
-        [E[..., 2, 1] - E[..., 1, 2], E[..., 0, 2] - E[..., 2, 0], E[..., 1, 0] - E[..., 0, 1]], axis=-1
-    )
-    sin = 0.5 * np.linalg.norm(vee, axis=-1)
-    cos = 0.5 * (np.trace(E, axis1=-2, axis2=-1) - 1.0)
-    return np.arctan2(sin, cos)
 
 
 def summarize(

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from hwbc_cli.scenario import TrajectorySpec
+from hwbc_cli.experiment.scenario import TrajectorySpec
 
 Offset = Callable[[float], np.ndarray]
 

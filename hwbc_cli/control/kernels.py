@@ -1,5 +1,5 @@
 """Compiled (numba) kernels of the controller tick: the arithmetic behind dynamics.py, tasks.py,
-hierarchy.py and wrench_qp.FixedWrenchQP (the one implementation of each formula; those modules
+hierarchy.py and wrench_qp/ (the one implementation of each formula; those modules
 call it), without the ~100 small numpy calls per tick that cost more than their arithmetic
 (issue "Speed", benchmarks/).
 
@@ -260,28 +260,42 @@ def wrench_map(J_bal, R_feet):
 
 
 @kernel
-def qp_rows(G, r_sum, g_u, D, z_d, lo_off, hi_off, A_top, lb, ub):
-    """The per-tick rows of FixedWrenchQP's scaled hard stage, written into A_top, lb, ub (the first
-    nv rows): A = G D⁻¹ with each row scaled to max |A_ij| = 1, bounds shifted by A z_d."""
-    nv, nx = G.shape
-    for i in range(nv):
+def scale_rows(A_raw, lo, hi, D, z_d, A, lb, ub):
+    """The one scaling of the wrench QP's rows (wrench_qp.problem): with x = D⁻¹ (u + z_d), the rows
+    lo <= A_raw x <= hi become lb <= A u <= ub with A = A_raw D⁻¹ scaled to max_j |A_ij| = 1 per row
+    and the bounds shifted by A z_d. Written into A, lb, ub."""
+    m, nx = A_raw.shape
+    for i in range(m):
         rn = 0.0
         for j in range(nx):
-            a = G[i, j] / D[j]
-            A_top[i, j] = a
+            a = A_raw[i, j] / D[j]
+            A[i, j] = a
             if abs(a) > rn:
                 rn = abs(a)
         if rn == 0.0:  # an all-zero row keeps the scale 1
             rn = 1.0
         Az = 0.0
         for j in range(nx):
-            A_top[i, j] /= rn
-            Az += A_top[i, j] * z_d[j]
+            A[i, j] /= rn
+            Az += A[i, j] * z_d[j]
+        lb[i] = lo[i] / rn - Az
+        ub[i] = hi[i] / rn - Az
+
+
+@kernel
+def qp_rows(G, r_sum, g_u, D, z_d, lo_off, hi_off, A_top, lb, ub):
+    """The per-tick rows of FixedWrenchQP's scaled hard stage, written into A_top, lb, ub (the first
+    nv rows): eq. (11) and (16) with the known task columns r_sum moved to the bounds, then
+    scale_rows."""
+    nv = G.shape[0]
+    lo, hi = np.empty(nv), np.empty(nv)
+    for i in range(nv):
         c = -r_sum[i]
         if i < 6:
             c += g_u[i]
-        lb[i] = (c + lo_off[i]) / rn - Az
-        ub[i] = (c + hi_off[i]) / rn - Az
+        lo[i] = c + lo_off[i]
+        hi[i] = c + hi_off[i]
+    scale_rows(G, lo, hi, D, z_d, A_top, lb, ub)
 
 
 @kernel
@@ -291,32 +305,41 @@ def posture_torque(theta, theta_dot, theta_d, K, D):
 
 
 @kernel
-def qp_result(A, lb, ub, z, z_d, D, G, r_sum, tol):
-    """Check and map back FixedWrenchQP's scaled solution z: ok if every row of A z is within its
-    bounds up to tol · max(1, |x|∞) with x = z + z_d (a non-finite z fails), then F_bal = x / D and
-    Ξ F = G F_bal + r_sum (its last n entries are −τ, its first six the left side of eq. 11)."""
+def feasible(A, lb, ub, lbz, ubz, z, z_d, tol):
+    """The one feasibility check of a scaled QP solution z (wrench_qp): every row of A z and every
+    entry of z within its bounds up to tol · max(1, |x|∞), x = z + z_d; a non-finite z fails."""
     m, nx = A.shape
-    x = z + z_d
-    F_bal = x / D
-    Xi_F = G @ F_bal + r_sum
     scale = 1.0
     for j in range(nx):
-        if not math.isfinite(x[j]):  # checked first: max() and comparisons do not propagate NaN
-            return False, F_bal, Xi_F
-        scale = max(scale, abs(x[j]))
-    ok = True
+        x = z[j] + z_d[j]
+        if not math.isfinite(x):  # checked first: max() and comparisons do not propagate NaN
+            return False
+        scale = max(scale, abs(x))
+    t = tol * scale
+    for j in range(nx):
+        if not (lbz[j] - z[j] <= t and z[j] - ubz[j] <= t):
+            return False
     for i in range(m):
         a = 0.0
         for j in range(nx):
             a += A[i, j] * z[j]
-        if not (lb[i] - a <= tol * scale and a - ub[i] <= tol * scale):
-            ok = False
-    return ok, F_bal, Xi_F
+        if not (lb[i] - a <= t and a - ub[i] <= t):
+            return False
+    return True
+
+
+@kernel
+def qp_result(A, lb, ub, lbz, ubz, z, z_d, D, G, r_sum, tol):
+    """Check (feasible) and map back FixedWrenchQP's scaled solution z: F_bal = (z + z_d) / D and
+    Ξ F = G F_bal + r_sum (its last n entries are −τ, its first six the left side of eq. 11)."""
+    F_bal = (z + z_d) / D
+    Xi_F = G @ F_bal + r_sum
+    return feasible(A, lb, ub, lbz, ubz, z, z_d, tol), F_bal, Xi_F
 
 
 # The kernels the Python side calls (the others are compiled into them).
 ENTRY_POINTS = (com_coordinates, cartesian_wrench, posture_torque, hierarchy_columns, null_space_torque,
-                wrench_map, qp_rows, qp_result)  # fmt: skip
+                wrench_map, scale_rows, qp_rows, feasible, qp_result)  # fmt: skip
 
 
 def cached() -> bool | None:

@@ -29,16 +29,17 @@ from typing import Any
 
 import numpy as np
 
-from .controller import Controller
-from .params import VARIANTS, ControllerParams
-from .robot import Robot, load_robot
-from .sim import Plant
+from hwbc_cli.control.controller import Controller
+from hwbc_cli.control.params import ControllerParams, for_robot
+from hwbc_cli.control.variants import VARIANTS
+from hwbc_cli.model.constants import CONTROL_DT as DT
+from hwbc_cli.model.robot import Robot, load_robot
+from hwbc_cli.plant.plant import Plant
 
 PHASES = ("stand", "com_step")
 PARTS = ("pinocchio", "com_coords", "tasks", "hierarchy", "qp_build", "qp_solve", "tick", "loop")
 COM_STEP = np.array([0.0, 0.0, 0.05])  # m, world frame: scenarios/com_step.yaml
 WARMUP = 200
-DT = 1e-3
 
 
 def machine() -> dict[str, Any]:
@@ -55,19 +56,6 @@ def machine() -> dict[str, Any]:
         "python": platform.python_version(),
         "OPENBLAS_NUM_THREADS": os.environ.get("OPENBLAS_NUM_THREADS"),
     }
-
-
-def compile_kernels(robot: Robot | str = "toro") -> float:
-    """One tick of every variant, so that numba compiles the kernels (kernels.py) for the argument
-    types the controller passes and caches them on disk. Returns the seconds it took (~10-25 s on a
-    new machine, < 1 s once cached). `make install` calls it."""
-    t0 = time.perf_counter()
-    rob = load_robot(robot) if isinstance(robot, str) else robot
-    q, v = rob.q_stand.copy(), np.zeros(rob.model.nv)
-    for variant in VARIANTS:
-        ctrl = Controller(rob, variant)
-        ctrl.tick(q, v, ctrl.capture_reference(q))
-    return time.perf_counter() - t0
 
 
 def _stats(x_s: Sequence[float]) -> dict[str, float]:
@@ -156,7 +144,7 @@ def run_bench(
     to compare with in the same process. Parts it does not report are left out.
     """
     rob = load_robot(robot) if isinstance(robot, str) else robot
-    params = params or ControllerParams()
+    params = params or for_robot(rob.spec)
     out: dict[str, Any] = {
         "machine": machine(),
         "robot": rob.name,

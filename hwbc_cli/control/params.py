@@ -1,4 +1,5 @@
 """Controller parameters. Defaults are the paper's Table II; this is the one place they live.
+A robot file may give its own defaults (robot.yaml `gains`, per-contact mu and f_min): `for_robot`.
 
 Stiffness/damping matrices are diagonal and given by their diagonals. Frames:
 K_c, D_c act on the CoM position/velocity in the world frame W; L_c, B_c on the
@@ -9,9 +10,11 @@ are isotropic in Table II, so their frame does not matter.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, replace
 
-VARIANTS = ("int_over_com", "com_over_int", "hro")
+from hwbc_cli.errors import ModelError
+from hwbc_cli.model.spec import RobotSpec
+
 QP_BACKENDS = ("qpoases", "clarabel", "daqp")
 FRICTION_MODELS = ("pyramid", "cone")
 COM_DAMPING_Z = ("paper", "damped")
@@ -36,10 +39,11 @@ class Gains:
 
 @dataclass(frozen=True)
 class ContactParams:
-    """Table II, per foot: minimum normal force, friction coefficient, Q_i."""
+    """Overrides of the robot's contacts (None: each contact's own value from robot.yaml, Table II
+    for TORO) and the QP weights Q_i of Table II, the same for every contact."""
 
-    f_min: float = 50.0
-    mu: float = 0.4
+    f_min: float | None = None
+    mu: float | None = None
     Q_diag: tuple[float, float, float, float, float, float] = (1e-3, 1e-3, 1e-3, 1.0, 1.0, 1.0)
 
 
@@ -69,13 +73,17 @@ def com_damping(params: ControllerParams, mass: float) -> tuple[float, float, fl
     return (g.D_c[0], g.D_c[1], 2.0 * zeta * math.sqrt(g.K_c[2] * mass))
 
 
-@dataclass(frozen=True)
-class PlantParams:
-    """MuJoCo-only joint friction of the simulated robot; the controller does not know it.
-
-    The paper's Fig. 4, 6, 7 are experiments on the real TORO, whose joints have friction that the
-    paper names as the dominant coupling (Sec. III); Fig. 3 and 5 are simulations without it.
-    """
-
-    joint_damping: float = 0.0  # viscous, N·m·s/rad, every actuated joint
-    joint_friction: float = 0.0  # dry (MuJoCo frictionloss), N·m, every actuated joint
+def for_robot(spec: RobotSpec) -> ControllerParams:
+    """Table II with the robot file's `gains` in place of the paper's values."""
+    if not spec.gains:
+        return ControllerParams()
+    base = Gains()
+    shapes = {f.name: getattr(base, f.name) for f in fields(base)}
+    for name, value in spec.gains.items():
+        if name not in shapes:
+            raise ModelError(f"{spec.where('gains.' + name)}: unknown gain; known: {', '.join(shapes)}")
+        want = len(shapes[name]) if isinstance(shapes[name], tuple) else None
+        got = len(value) if isinstance(value, tuple) else None
+        if want != got:
+            raise ModelError(f"{spec.where('gains.' + name)}: expected {want or 'a number'}, got {value!r}")
+    return ControllerParams(gains=replace(base, **spec.gains))  # type: ignore[arg-type]

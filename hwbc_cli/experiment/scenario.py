@@ -5,17 +5,17 @@ Schema (keys marked * are required; every other key is optional; unknown keys ar
     name*: com_step                 # results/<name>/: a letter or _, then letters, digits, _ or -
     paper: "Fig. 3 (simulation)"    # free text, default ""
     description: ...                # free text, default ""
-    robot*: toro                    # a folder <robots_dir>/<robot>/ holding robot.yaml
+    robot*: toro                    # a folder <robots_dir>/<robot>/ holding robot.yaml (`hwbc run --robot` replaces it)
     variants: [int_over_com, com_over_int, hro]   # distinct names of params.VARIANTS, default all
     settle_time: 2.0                # s >= 0, default 2.0: standing before t = 0; references captured then
     duration*: 8.0                  # s > 0 after t = 0
-    evaluate*: [hand_r_pos_err]     # distinct names of metrics.QUANTITIES
+    evaluate*: [hand_r_pos_err]     # distinct names of quantities.QUANTITIES
     steady_state_window: 1.0        # s, 0 < window <= duration, default 1.0
-    references:                     # keys: com or a hand frame of the robot (robot.yaml `hands`)
+    references:                     # keys: com or an interaction role of the robot (robot.yaml `frames`)
       <frame>: {position: TRAJ, orientation: TRAJ}  # each default {kind: constant}
-    loads:                          # static masses at hand frames; the plant feels them, the controller not
-      - {frame*: hand_r, mass*: 5.0, onset: 1.0}    # kg > 0; s >= 0, default 0
-    controller:                     # overrides of params.ControllerParams (defaults: Table II)
+    loads:                          # static masses (plant/disturbances.StaticLoad); the plant feels them, the controller not
+      - {frame*: hand_r, mass*: 5.0, onset: 1.0}    # a role, contact, site or body of the robot; kg > 0; s >= 0, default 0
+    controller:                     # overrides of params.ControllerParams (defaults: the robot's, else Table II)
       com_damping_z: damped         # params.COM_DAMPING_Z
       qp_backend: qpoases           # params.QP_BACKENDS
       friction: pyramid             # params.FRICTION_MODELS
@@ -23,7 +23,8 @@ Schema (keys marked * are required; every other key is optional; unknown keys ar
       soft_weight_base: 1.0e4       # > 0, <= 1e6 (the weights are its powers)
       gains: {K_c: [1500, 1500, 3000], K_pose: 10}  # fields of params.Gains, 3-lists or scalars as there;
                                                     # stiffness > 0, damping (D_*, B_*) >= 0, all <= 1e6
-      contact: {f_min: 50, mu: 0.4, Q_diag: [6 numbers]}  # f_min >= 0, mu > 0, Q_diag > 0
+      contact: {f_min: 50, mu: 0.4, Q_diag: [6 numbers]}  # f_min >= 0, mu > 0 (on every contact; default: the
+                                                          # robot's per contact), Q_diag > 0
     plant:                          # params.PlantParams: MuJoCo-only, unknown to the controller
       joint_damping: 0.0            # N·m·s/rad >= 0 on every actuated joint
       joint_friction: 0.0           # N·m >= 0 (MuJoCo frictionloss)
@@ -46,25 +47,27 @@ Every problem is a ScenarioError ``file:line: field.path: what is wrong (what is
 from __future__ import annotations
 
 import re
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-import yaml
 from yaml.nodes import MappingNode, Node, ScalarNode
 
-from hwbc_cli.errors import ScenarioError
-from hwbc_cli.metrics import QUANTITIES
-from hwbc_cli.params import (
+from hwbc_cli.control.params import (
     COM_DAMPING_Z,
     FRICTION_MODELS,
     QP_BACKENDS,
     SOFT_TASKS,
-    VARIANTS,
     ControllerParams,
-    PlantParams,
+    for_robot,
 )
+from hwbc_cli.control.variants import VARIANTS
+from hwbc_cli.errors import ModelError, ScenarioError
+from hwbc_cli.experiment.quantities import QUANTITIES
+from hwbc_cli.model.spec import RobotSpec, load_spec, robots_dir
+from hwbc_cli.plant.disturbances import StaticLoad
+from hwbc_cli.plant.params import PlantParams
 from hwbc_cli.yamlnodes import NodeReader, compose_file, join, show
 
 MAX_BYTES = 1_000_000
@@ -132,13 +135,7 @@ class Reference:
     orientation: TrajectorySpec = TrajectorySpec()
 
 
-@dataclass(frozen=True)
-class Load:
-    """A static mass hanging at `frame` from `onset` on: a force mass*9.81 N downwards there."""
-
-    frame: str
-    mass: float
-    onset: float = 0.0
+Load = StaticLoad  # the scenario's `loads` entries
 
 
 @dataclass(frozen=True)
@@ -154,9 +151,15 @@ class Scenario:
     evaluate: tuple[str, ...]
     steady_state_window: float
     references: dict[str, Reference]  # every frame (com and each hand), missing ones constant
-    loads: tuple[Load, ...]
+    loads: tuple[StaticLoad, ...]
     params: ControllerParams = field(default_factory=ControllerParams)
     plant: PlantParams = field(default_factory=PlantParams)
+    robot_digest: str = ""  # RobotSpec.digest of the robot files it was resolved against
+
+    @property
+    def disturbances(self) -> tuple[StaticLoad, ...]:
+        """Everything the plant applies and the controller does not know (plant/disturbances.py)."""
+        return self.loads
 
     def to_dict(self) -> dict[str, Any]:
         """The fully resolved scenario; yaml.safe_dump of it is a valid scenario file (path not included)."""
@@ -174,22 +177,26 @@ class Scenario:
                 f: {"position": r.position.to_dict(), "orientation": r.orientation.to_dict()}
                 for f, r in self.references.items()
             },
-            "loads": [asdict(load) for load in self.loads],
+            "loads": [{"frame": ld.target, "mass": ld.mass, "onset": ld.onset} for ld in self.loads],
             "controller": _plain(asdict(self.params)),
             "plant": asdict(self.plant),
         }
 
 
-def load_scenario(path: str | Path, robots_dir: str | Path = Path("robots")) -> Scenario:
-    """Read and validate one scenario file; every problem is a ScenarioError naming file, line and field."""
+def load_scenario(path: str | Path, robots: str | Path | None = None, robot: str | None = None) -> Scenario:
+    """Read and validate one scenario file; every problem is a ScenarioError naming file, line and
+    field. robots: the robots folder (default model.spec.robots_dir()); robot: use this robot instead
+    of the file's (`--robot`), resolved and checked as if the file named it."""
     path, file = Path(path), str(path)
     root = compose_file(path, file, MAX_BYTES)
     if root is None:
         raise ScenarioError(f"{file}:1: (top level): the file is empty; expected keys {', '.join(_TOP_KEYS)}")
-    return _Reader(file, Path(robots_dir)).scenario(root, path)
+    return _Reader(file, Path(robots) if robots is not None else robots_dir(), robot).scenario(root, path)
 
 
-def load_scenarios(paths: Iterable[str | Path], robots_dir: str | Path = Path("robots")) -> list[Scenario]:
+def load_scenarios(
+    paths: Iterable[str | Path], robots: str | Path | None = None, robot: str | None = None
+) -> list[Scenario]:
     """Files as given, a directory as every *.yaml in it (sorted); names must be unique across the batch."""
     files: list[Path] = []
     for p in map(Path, paths):
@@ -203,7 +210,7 @@ def load_scenarios(paths: Iterable[str | Path], robots_dir: str | Path = Path("r
     scenarios: list[Scenario] = []
     seen: dict[str, Path] = {}
     for f in files:
-        s = load_scenario(f, robots_dir)
+        s = load_scenario(f, robots, robot)
         if s.name in seen:
             raise ScenarioError(f"{f}: name: {s.name!r} is also the name of {seen[s.name]} (results collide)")
         seen[s.name] = f
@@ -211,36 +218,11 @@ def load_scenarios(paths: Iterable[str | Path], robots_dir: str | Path = Path("r
     return scenarios
 
 
-def frames_used(scenario: Scenario) -> tuple[str, ...]:
-    """The hand frames a scenario needs from its robot: load frames and non-constant references."""
-    used = [ld.frame for ld in scenario.loads]
-    for frame, ref in scenario.references.items():
-        if frame != "com" and (ref.position.kind, ref.orientation.kind) != ("constant", "constant"):
-            used.append(frame)
-    return tuple(dict.fromkeys(used))
-
-
-def check_robot(scenario: Scenario, robot: str, robots_dir: str | Path = Path("robots")) -> None:
-    """ScenarioError unless `robot` (a --robot override) has every hand frame `scenario` uses."""
-    file = Path(robots_dir) / robot / "robot.yaml"
-    try:
-        data = yaml.safe_load(file.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as e:
-        raise ScenarioError(f"--robot: cannot read {file}: {e}") from None
-    hands = data.get("hands") if isinstance(data, dict) else None
-    frames = set(hands.values()) if isinstance(hands, dict) else set()
-    missing = [f for f in frames_used(scenario) if f not in frames]
-    if missing:
-        raise ScenarioError(
-            f"{scenario.path}: --robot {robot}: the scenario uses hand frame(s) {', '.join(missing)}, "
-            f"which {robot} does not have (its hands: {', '.join(sorted(frames)) or 'none'})"
-        )
-
-
 def _plain(v: Any) -> Any:
-    """Tuples -> lists, recursively, so the result is YAML/JSON-safe."""
+    """Tuples -> lists, recursively, None entries of mappings dropped (defaults), so the result is
+    YAML/JSON-safe and reads back as the same scenario."""
     if isinstance(v, dict):
-        return {k: _plain(x) for k, x in v.items()}
+        return {k: _plain(x) for k, x in v.items() if x is not None}
     if isinstance(v, tuple | list):
         return [_plain(x) for x in v]
     return v
@@ -249,9 +231,10 @@ def _plain(v: Any) -> Any:
 class _Reader(NodeReader):
     """Walks the composed node tree of a scenario file; every node keeps its line for the error message."""
 
-    def __init__(self, file: str, robots_dir: Path) -> None:
+    def __init__(self, file: str, robots_dir: Path, robot: str | None = None) -> None:
         super().__init__(file)
         self.robots_dir = robots_dir
+        self.robot_override = robot
 
     # -- sections ------------------------------------------------------------------------------------------
     def scenario(self, root: Node, path: Path) -> Scenario:
@@ -264,7 +247,8 @@ class _Reader(NodeReader):
                 f"{name[:40]!r} is not a simple identifier (a letter or _, then "
                 "letters, digits, _ or -; at most 64 characters)",
             )
-        hands = self.robot_hands(top["robot"])
+        spec = self.robot_spec(top["robot"])
+        hands = tuple(spec.frames)
         duration = self.number(top["duration"], "duration", 0.0, strict=True)
         window = DEFAULT_STEADY_STATE_WINDOW
         if "steady_state_window" in top:
@@ -294,7 +278,7 @@ class _Reader(NodeReader):
             name=name,
             paper=self.string(top["paper"], "paper") if "paper" in top else "",
             description=self.string(top["description"], "description") if "description" in top else "",
-            robot=top["robot"].value,
+            robot=spec.name,
             variants=self.names(top["variants"], "variants", VARIANTS) if "variants" in top else VARIANTS,
             settle_time=(
                 self.number(top["settle_time"], "settle_time", 0.0)
@@ -305,33 +289,22 @@ class _Reader(NodeReader):
             evaluate=self.names(top["evaluate"], "evaluate", tuple(QUANTITIES)),
             steady_state_window=window,
             references=refs,
-            loads=self.loads(top["loads"], hands, duration) if "loads" in top else (),
-            params=self.controller(top["controller"]) if "controller" in top else ControllerParams(),
+            loads=self.loads(top["loads"], spec, duration) if "loads" in top else (),
+            params=self.controller(top.get("controller"), spec),
             plant=self.overrides(top["plant"], "plant", PlantParams(), lambda f: False)
             if "plant" in top
             else PlantParams(),
+            robot_digest=spec.digest,
         )
 
-    def robot_hands(self, node: Node) -> tuple[str, ...]:
-        """The hand frame names of robots_dir/<robot>/robot.yaml."""
-        robot = self.string(node, "robot")
-        file = self.robots_dir / robot / "robot.yaml"
-        if not (_NAME_RE.match(robot) and file.is_file()):
-            known = sorted(p.parent.name for p in self.robots_dir.glob("*/robot.yaml"))
-            self.fail(
-                node,
-                "robot",
-                f"{robot[:40]!r} is not one of {', '.join(known) or '(none)'} "
-                f"(robots found in {self.robots_dir}/)",
-            )
+    def robot_spec(self, node: Node) -> RobotSpec:
+        """The spec of the file's robot, or of the --robot override (checked as if the file named it)."""
+        name = self.string(node, "robot") if self.robot_override is None else self.robot_override
+        where = "robot" if self.robot_override is None else f"robot (--robot {self.robot_override})"
         try:
-            data = yaml.safe_load(file.read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError, yaml.YAMLError) as e:
-            self.fail(node, "robot", f"cannot read {file}: {e}")
-        hands = data.get("hands") if isinstance(data, dict) else None
-        if not (isinstance(hands, dict) and hands and all(isinstance(v, str) for v in hands.values())):
-            self.fail(node, "robot", f"{file} has no 'hands' mapping (e.g. {{right: hand_r, left: hand_l}})")
-        return tuple(hands.values())
+            return load_spec(name, self.robots_dir)
+        except ModelError as e:
+            self.fail(node, where, str(e))
 
     def trajectory(self, node: Node, path: str, rotational: bool, duration: float) -> TrajectorySpec:
         kinds = ", ".join(TRAJECTORY_KINDS)
@@ -364,7 +337,7 @@ class _Reader(NodeReader):
             self.fail(node, path, "ramp_up + hold + ramp_down must be > 0")
         return TrajectorySpec(kind=kind, **values)
 
-    def loads(self, node: Node, hands: Sequence[str], duration: float) -> tuple[Load, ...]:
+    def loads(self, node: Node, spec: RobotSpec, duration: float) -> tuple[StaticLoad, ...]:
         out = []
         for i, item in enumerate(self.sequence(node, "loads", "{frame, mass, onset} mappings")):
             p = join("loads", i)
@@ -374,18 +347,33 @@ class _Reader(NodeReader):
             if onset >= duration:
                 self.fail(entry["onset"], po, f"{onset:g} s is not before the end ({duration:g} s)")
             out.append(
-                Load(
-                    frame=self.string(entry["frame"], join(p, "frame"), hands),
+                StaticLoad(
+                    target=self.load_target(entry["frame"], join(p, "frame"), spec),
                     mass=self.number(entry["mass"], join(p, "mass"), 0.0, strict=True),
                     onset=onset,
                 )
             )
         return tuple(out)
 
-    def controller(self, node: Node) -> ControllerParams:
+    def load_target(self, node: Node, path: str, spec: RobotSpec) -> str:
+        """A role or contact name of the robot, or a site or body of its robot file."""
+        target = self.string(node, path)
+        named = (*spec.frames, *spec.contacts.names)
+        if target not in named and target not in spec.mjcf_names["site"] + spec.mjcf_names["body"]:
+            self.fail(
+                node,
+                path,
+                f"{target[:40]!r} is not a role ({', '.join(named)}), site or body of robot {spec.name}",
+            )
+        return target
+
+    def controller(self, node: Node | None, spec: RobotSpec) -> ControllerParams:
+        """The robot's defaults (control.params.for_robot) with the file's `controller` overrides."""
+        defaults = for_robot(spec)
+        if node is None:
+            return defaults
         keys = (*_CHOICES, "soft_order", "soft_weight_base", "gains", "contact")
         entries = self.mapping(node, "controller", keys)
-        defaults = ControllerParams()
         changes: dict[str, Any] = {}
         for key, v in entries.items():
             p = join("controller", key)

@@ -9,8 +9,8 @@ and M̃ = T⁻ᵀ M T⁻¹, g̃ = T⁻ᵀ g, M̃⁻¹ = T M⁻¹ Tᵀ, J̃_k = J
 Frame Jacobians J_k are LOCAL_WORLD_ALIGNED: (linear velocity of the frame origin, angular
 velocity), both in W axes. Placements follow pinocchio's oMf ("frame f in the world o").
 
-The controller needs neither M̃ nor M̃⁻¹: the hierarchy works with M⁻¹ and T (hierarchy.py), and
-`ComDynamics.M_t`, `.M_t_inv` are formed on first use.
+The controller needs neither M̃ nor M̃⁻¹: the hierarchy works with M⁻¹ and T (hierarchy.py). The
+explicit M̃, M̃⁻¹ and g̃ that the tests check the identities with are in tests/reference.py.
 """
 
 from __future__ import annotations
@@ -22,13 +22,13 @@ from functools import cached_property
 import numpy as np
 import pinocchio as pin
 
-from . import kernels
-from .robot import Robot
+from hwbc_cli.control import kernels
+from hwbc_cli.model.robot import Robot
 
 
 @dataclass(eq=False)
 class ComDynamics:
-    """One configuration's quantities in CoM coordinates. Frame dicts are keyed by frame name."""
+    """One configuration's quantities in CoM coordinates. Frame dicts are keyed like robot.frame_ids."""
 
     x_c: np.ndarray  # (3,) CoM position in W
     R_c: np.ndarray  # (3,3) orientation of frame C (= base orientation) in W
@@ -41,8 +41,6 @@ class ComDynamics:
     twists: np.ndarray  # (6 · len(frames),): the frame twists (v, ω) in W axes, stacked
     J_t_stack: np.ndarray  # (6 · len(frames), 6+n): the J̃_k stacked
     J_stack: np.ndarray  # the same frames' Jacobians J_k in pinocchio coordinates (J̃_k = J_k T⁻¹)
-    model: pin.Model
-    q: np.ndarray  # the configuration, for the quantities formed on first use
 
     # Per-frame views of the stacks, keyed by frame name (formed on first use: the controller
     # indexes the stacks, the runner reads p and R at its sample rate).
@@ -71,34 +69,14 @@ class ComDynamics:
         """(len(frames), 3, 3): the frame orientations stacked (a view of H)."""
         return self.H[:, :3, :3]
 
-    @cached_property
-    def M_t_inv(self) -> np.ndarray:
-        """M̃⁻¹ = T M⁻¹ Tᵀ (the controller works with M⁻¹ and T directly: hierarchy.task_columns)."""
-        return self.T @ self.M_inv @ self.T.T
-
-    @cached_property
-    def M(self) -> np.ndarray:
-        """M in pinocchio coordinates (not needed by the controller; for checks)."""
-        return pin.crba(self.model, self.model.createData(), self.q).copy()
-
-    @cached_property
-    def M_t(self) -> np.ndarray:
-        """M̃ = T⁻ᵀ M T⁻¹ (not needed by the controller; for checks)."""
-        return self.T_inv.T @ self.M @ self.T_inv
-
-    @cached_property
-    def g_t(self) -> np.ndarray:
-        """g̃ = T⁻ᵀ g = (m g₀, 0, …, 0) to round-off (the controller uses m g₀ directly)."""
-        return self.T_inv.T @ pin.computeGeneralizedGravity(self.model, self.model.createData(), self.q)
-
 
 def compute(
     robot: Robot, data: pin.Data, q: np.ndarray, v: np.ndarray, timing: dict[str, float] | None = None
 ) -> ComDynamics:
-    """All CoM-coordinate quantities at (q, v), for the robot's sole and hand frames.
+    """All CoM-coordinate quantities at (q, v), for the robot's frames (robot.frame_ids: the
+    contacts, then the hands; keyed by contact name and role).
 
     timing, if given, receives the seconds spent in pinocchio ("pinocchio") and after ("com_coords").
-    M, M̃ and g̃ are formed only when read (ComDynamics properties).
     """
     t0 = time.perf_counter()
     model = robot.model
@@ -119,7 +97,7 @@ def compute(
     )
     d = ComDynamics(
         x_c=x_c, R_c=R_base, xi=xi, T=T, T_inv=T_inv, M_inv=M_inv, frames=tuple(frame_ids), H=H,
-        twists=twists, J_t_stack=J_t_stack, J_stack=J, model=model, q=q.copy(),
+        twists=twists, J_t_stack=J_t_stack, J_stack=J,
     )  # fmt: skip
     if timing is not None:
         timing["pinocchio"], timing["com_coords"] = t1 - t0, time.perf_counter() - t1

@@ -1,8 +1,8 @@
-"""Backend plumbing of the wrench QP (wrench_qp.py): qpOASES through casadi, DAQP, Clarabel.
+"""Backend plumbing of the wrench QP (solver.py, tick.py): qpOASES through casadi, DAQP, Clarabel.
 
 Each stage QP arrives here scaled and shifted: min 1/2 |u|^2 s.t. lb <= A u <= ub, lbz <= u <= ubz
 (rows with lb == ub are equalities). The solvers return u, or None when the backend reports failure;
-wrench_qp.py checks every returned u itself.
+problem.feasible checks every returned u itself.
 """
 
 from __future__ import annotations

@@ -14,17 +14,23 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
-from .errors import ModelError
+from hwbc_cli.errors import ModelError
+
+# The quaternion orders, named once: pinocchio's (x, y, z, w) = MuJoCo's (w, x, y, z)[WXYZ_TO_XYZW].
+# quat_wxyz_to_xyzw / quat_xyzw_to_wxyz apply it to a quaternion; StateMap.to_pin folds the same
+# permutation into its one gather of qpos (StateMap.__post_init__).
+WXYZ_TO_XYZW = (1, 2, 3, 0)
+XYZW_TO_WXYZ = (3, 0, 1, 2)
 
 
 def quat_wxyz_to_xyzw(quat_wxyz: np.ndarray) -> np.ndarray:
-    """The one place the quaternion order is converted: MuJoCo (w,x,y,z) → pinocchio (x,y,z,w)."""
-    return np.asarray(quat_wxyz)[..., [1, 2, 3, 0]]
+    """MuJoCo (w,x,y,z) → pinocchio (x,y,z,w)."""
+    return np.asarray(quat_wxyz)[..., list(WXYZ_TO_XYZW)]
 
 
 def quat_xyzw_to_wxyz(quat_xyzw: np.ndarray) -> np.ndarray:
     """Inverse of quat_wxyz_to_xyzw."""
-    return np.asarray(quat_xyzw)[..., [3, 0, 1, 2]]
+    return np.asarray(quat_xyzw)[..., list(XYZW_TO_WXYZ)]
 
 
 @dataclass(frozen=True)
@@ -74,7 +80,8 @@ class StateMap:
 
     def __post_init__(self) -> None:
         a = self.free_qpos
-        take_q = np.concatenate([np.arange(a, a + 3), [a + 4, a + 5, a + 6, a + 3], self.qpos_idx])
+        quat = [a + 3 + k for k in WXYZ_TO_XYZW]  # MuJoCo's quaternion addresses in pinocchio's order
+        take_q = np.concatenate([np.arange(a, a + 3), quat, self.qpos_idx])
         object.__setattr__(self, "_q_take", take_q.astype(int))
         object.__setattr__(self, "_v_take", self.mj_dofs)
 

@@ -7,9 +7,9 @@ from pathlib import Path
 
 import pandas as pd
 
-from .claims import Verdict, evaluate_all
-from .errors import HwbcError
-from .params import VARIANTS
+from hwbc_cli.control.variants import VARIANTS
+from hwbc_cli.errors import HwbcError
+from hwbc_cli.results.claims import Verdict, evaluate_all
 
 STATS = ("peak", "rms", "steady_state")
 

@@ -1,0 +1,1 @@
+"""The controller: parameters, CoM-coordinate dynamics, tasks, hierarchy, variants, wrench QP."""

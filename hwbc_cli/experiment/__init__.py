@@ -1,0 +1,1 @@
+"""Experiments: scenario files (schema and reader), trajectories, references, the run loop."""

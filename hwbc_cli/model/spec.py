@@ -1,0 +1,214 @@
+"""robots/<name>/robot.yaml → RobotSpec: the one parser of a robot file (no engine is loaded here).
+
+Schema (keys marked * are required; unknown keys are errors, every error is a ModelError
+``file:line: field.path: what is wrong``)::
+
+    name*: toro                      # must equal the folder's name
+    description: ...                 # free text
+    robot_file*: toro.xml            # MJCF loaded unchanged by pinocchio (controller) and MuJoCo
+    scene_file*: scene.xml           # MuJoCo only: includes robot_file, adds floor, options, motors
+    frames*:                         # role → the robot's frame (an MJCF site) that plays it;
+      hand_r: hand_r                 # quantity and column names use the role, never the site name
+      hand_l: hand_l                 # roles: ROLES
+    contacts*:                       # the default contact set, in the QP's order (model/contacts.py)
+      sole_r: {frame*: sole_r, x*: [-0.07, 0.13], y*: [-0.045, 0.045], mu: 0.4, f_min: 50.0}
+    gains: {K_pose: 10}              # this robot's defaults instead of the paper's Table II
+                                     # (names and shapes as control/params.Gains; checked there)
+    locked_joints: {neck_z: 0.0}     # joints the controller model fixes at a value [rad]
+    torque_limits*: {r_hip_z: 130.0} # N·m > 0, one per actuated joint
+    standing_posture: {r_knee_y: 1.0}  # rad; joints not named stand at 0
+
+The engine-level checks (frames and joints exist in the MJCF) happen in model/robot.py, and name
+the same file:line through `RobotSpec.where`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import re
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+
+from yaml.nodes import MappingNode, Node, SequenceNode
+
+from hwbc_cli.errors import ModelError
+from hwbc_cli.model.contacts import Contact, ContactSet
+from hwbc_cli.yamlnodes import NodeReader, compose_file, join
+
+ROLES = ("hand_r", "hand_l")  # the interaction frames a scenario can address (hand_r_pos_err …)
+DEFAULT_MU = 0.4  # Table II
+DEFAULT_F_MIN = 50.0  # N, Table II
+MAX_BYTES = 1_000_000
+_TOP_KEYS = (
+    "name", "description", "robot_file", "scene_file", "frames", "contacts", "gains",
+    "locked_joints", "torque_limits", "standing_posture",
+)  # fmt: skip
+_REQUIRED = ("name", "robot_file", "scene_file", "frames", "contacts", "torque_limits")
+_NAME_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_-]{0,63}\Z")
+
+
+def robots_dir() -> Path:
+    """robots/ of this checkout, or $HWBC_ROBOTS."""
+    env = os.environ.get("HWBC_ROBOTS")
+    return Path(env) if env else Path(__file__).resolve().parents[2] / "robots"
+
+
+def available_robots(root: Path | None = None) -> list[str]:
+    root = root or robots_dir()
+    return sorted(p.parent.name for p in root.glob("*/robot.yaml"))
+
+
+@dataclass(frozen=True, eq=False)
+class RobotSpec:
+    """robot.yaml, checked and typed. Joint-keyed tables keep the file's order."""
+
+    name: str
+    path: Path  # the robot.yaml
+    description: str
+    robot_file: Path
+    scene_file: Path
+    frames: dict[str, str]  # role → site name
+    contacts: ContactSet
+    gains: dict[str, float | tuple[float, ...]]
+    locked_joints: dict[str, float]
+    torque_limits: dict[str, float]
+    standing_posture: dict[str, float]
+    lines: dict[str, int] = field(repr=False)  # field path → line in robot.yaml
+
+    def where(self, path: str) -> str:
+        """``file:line: path`` for a message about a field of this file."""
+        line = self.lines.get(path, self.lines.get(path.split(".")[0], 1))
+        return f"{self.path}:{line}: {path}"
+
+    @cached_property
+    def digest(self) -> str:
+        """sha256 over robot.yaml, the robot file and the scene file: what a run's results depend on."""
+        h = hashlib.sha256()
+        for p in (self.path, self.robot_file, self.scene_file):
+            h.update(p.read_bytes())
+        return h.hexdigest()[:16]
+
+    @cached_property
+    def mjcf_names(self) -> dict[str, tuple[str, ...]]:
+        """Names of the robot file's sites and bodies (read from the XML, without an engine)."""
+        try:
+            root = ET.parse(self.robot_file).getroot()
+        except (OSError, ET.ParseError) as exc:
+            raise ModelError(f"{self.where('robot_file')}: cannot read {self.robot_file}: {exc}") from None
+        return {
+            kind: tuple(e.get("name", "") for e in root.iter(kind) if e.get("name"))
+            for kind in ("site", "body")
+        }
+
+
+def load_spec(name: str, root: Path | None = None) -> RobotSpec:
+    """Parse robots/<name>/robot.yaml. An unknown robot is an error that lists the known ones."""
+    root = root or robots_dir()
+    path = root / name / "robot.yaml"
+    if not (_NAME_RE.match(name) and path.is_file()):
+        known = ", ".join(available_robots(root)) or "none"
+        raise ModelError(f"unknown robot '{name[:40]}' (robots in {root}: {known})")
+    node = compose_file(path, str(path), MAX_BYTES, ModelError)
+    if node is None:
+        raise ModelError(f"{path}:1: (top level): the file is empty; expected keys {', '.join(_REQUIRED)}")
+    return _SpecReader(str(path)).spec(node, path, name)
+
+
+class _SpecReader(NodeReader):
+    error = ModelError
+
+    def __init__(self, file: str) -> None:
+        super().__init__(file)
+        self.lines: dict[str, int] = {}
+
+    def _mark(self, node: Node, path: str) -> Node:
+        self.lines[path] = node.start_mark.line + 1
+        return node
+
+    def spec(self, root: Node, path: Path, folder_name: str) -> RobotSpec:
+        top = self.mapping(root, "", _TOP_KEYS, _REQUIRED)
+        for k, v in top.items():
+            self._mark(v, k)
+        name = self.string(top["name"], "name")
+        if name != folder_name:
+            self.fail(top["name"], "name", f"{name!r} differs from the folder's name {folder_name!r}")
+        folder = path.parent
+        files = {}
+        for key in ("robot_file", "scene_file"):
+            files[key] = folder / self.string(top[key], key)
+            if not files[key].is_file():
+                self.fail(top[key], key, f"no such file {files[key]}")
+        frames = {}
+        for role, v in self.mapping(top["frames"], "frames", ROLES, ROLES, what="role").items():
+            frames[role] = self.string(self._mark(v, join("frames", role)), join("frames", role))
+        return RobotSpec(
+            name=name,
+            path=path,
+            description=self.string(top["description"], "description") if "description" in top else "",
+            robot_file=files["robot_file"],
+            scene_file=files["scene_file"],
+            frames=frames,
+            contacts=self.contacts(top["contacts"]),
+            gains=self.gains(top["gains"]) if "gains" in top else {},
+            locked_joints=self.table(top, "locked_joints", None),
+            torque_limits=self.table(top, "torque_limits", 0.0),
+            standing_posture=self.table(top, "standing_posture", None),
+            lines=self.lines,
+        )
+
+    def contacts(self, node: Node) -> ContactSet:
+        if not isinstance(node, MappingNode) or not node.value:
+            self.fail(node, "contacts", "expected a non-empty mapping name: {frame, x, y, mu, f_min}")
+        names = [k.value for k, _ in node.value]
+        out = []
+        for name, v in self.mapping(node, "contacts", names, what="contact").items():
+            p = join("contacts", name)
+            if not _NAME_RE.match(name):
+                self.fail(v, p, "a contact name is a letter or _, then letters, digits, _ or -")
+            e = self.mapping(self._mark(v, p), p, ("frame", "x", "y", "mu", "f_min"), ("frame", "x", "y"))
+            x, y = (self.vector(e[k], join(p, k), 2) for k in ("x", "y"))
+            for k, (lo, hi) in (("x", x), ("y", y)):
+                if not lo < 0.0 < hi:
+                    self.fail(e[k], join(p, k), f"[{lo:g}, {hi:g}] must contain the frame origin strictly")
+            out.append(
+                Contact(
+                    name=name,
+                    frame=self.string(self._mark(e["frame"], join(p, "frame")), join(p, "frame")),
+                    x=(x[0], x[1]),
+                    y=(y[0], y[1]),
+                    mu=self.number(e["mu"], join(p, "mu"), 0.0, strict=True) if "mu" in e else DEFAULT_MU,
+                    f_min=self.number(e["f_min"], join(p, "f_min"), 0.0) if "f_min" in e else DEFAULT_F_MIN,
+                )
+            )
+        return ContactSet(tuple(out))
+
+    def gains(self, node: Node) -> dict[str, float | tuple[float, ...]]:
+        if not isinstance(node, MappingNode):
+            self.fail(node, "gains", "expected a mapping of gain names (control/params.Gains) to values")
+        names = [k.value for k, _ in node.value]
+        out: dict[str, float | tuple[float, ...]] = {}
+        for k, v in self.mapping(node, "gains", names).items():
+            p = join("gains", k)
+            self._mark(v, p)
+            out[k] = self.vector(v, p, 3, 0.0) if isinstance(v, SequenceNode) else self.number(v, p, 0.0)
+        return out
+
+    def table(self, top: dict[str, Node], key: str, low: float | None) -> dict[str, float]:
+        """A joint-name → number mapping (> low if low is given)."""
+        if key not in top:
+            return {}
+        node = top[key]
+        if isinstance(node, MappingNode) and not node.value:
+            return {}
+        if not isinstance(node, MappingNode):
+            if getattr(node, "tag", "").endswith(":null"):
+                return {}
+            self.fail(node, key, "expected a mapping joint name: number")
+        names = [k.value for k, _ in node.value]
+        return {
+            j: self.number(self._mark(v, join(key, j)), join(key, j), low, strict=low is not None)
+            for j, v in self.mapping(node, key, names, what="joint").items()
+        }

@@ -1,0 +1,1 @@
+"""The MuJoCo plant: the simulated robot, its disturbances, and when it counts as fallen."""

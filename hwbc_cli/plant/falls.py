@@ -1,0 +1,53 @@
+"""When a run counts as fallen (DESIGN.md §9): checked by the plant after every control period."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+
+@dataclass(frozen=True)
+class FallLimits:
+    com_drop: float = 0.15  # m below the CoM height at the start
+    base_tilt: float = 0.6  # rad between the base z axis and W's z axis
+    contact_lift: float = 0.02  # m of a contact frame's origin above the floor (z = 0)
+
+
+class FallCheck:
+    """FallLimits applied to one MuJoCo model: `reason(data)` is why the robot counts as fallen, or None.
+
+    contacts: (name, MuJoCo site id) of the contact frames that must stay on the floor."""
+
+    def __init__(self, limits: FallLimits, free_qpos: int, contacts: list[tuple[str, int]]) -> None:
+        self.limits = limits
+        self._free_qpos = free_qpos
+        self._contacts = contacts
+        self._cos_tilt_max = math.cos(limits.base_tilt)
+        self.com_z0 = 0.0
+
+    def start(self, data: mujoco.MjData) -> None:
+        """The CoM height that com_drop is measured from."""
+        self.com_z0 = float(data.subtree_com[0][2])
+
+    def reason(self, d: mujoco.MjData) -> str | None:
+        """Called every tick: plain float arithmetic."""
+        drop = self.com_z0 - float(d.subtree_com[0, 2])
+        if drop > self.limits.com_drop:
+            return f"CoM dropped {drop:.3f} m"
+        a = self._free_qpos
+        w, x, y, z = (float(c) for c in d.qpos[a + 3 : a + 7])
+        cos_tilt = 1.0 - 2.0 * (x * x + y * y) / (w * w + x * x + y * y + z * z)  # R[2, 2] of the base
+        if not math.isfinite(cos_tilt) or cos_tilt < self._cos_tilt_max:
+            if not np.all(np.isfinite(d.qpos)):
+                return "simulation diverged (non-finite state)"
+            return f"base tilted {math.degrees(math.acos(max(-1.0, min(1.0, cos_tilt)))):.1f} deg"
+        for name, site in self._contacts:
+            z_site = float(d.site_xpos[site, 2])
+            if z_site > self.limits.contact_lift:
+                return f"contact {name} lifted {z_site:.3f} m"
+        if not math.isfinite(drop):
+            return "simulation diverged (non-finite state)"
+        return None

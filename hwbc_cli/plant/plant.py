@@ -1,0 +1,137 @@
+"""MuJoCo plant (DESIGN.md §9): torque control at 1 kHz, disturbances on the plant only, measured
+contact wrenches in the contact frames, and fall detection that ends a run with a reason.
+
+The controller never reads this module's data except through the state mapping (model/state.py).
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Sequence
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from hwbc_cli.errors import SimulationError
+from hwbc_cli.model.constants import CONTROL_DT
+from hwbc_cli.model.contacts import ContactSet
+from hwbc_cli.model.robot import Robot
+from hwbc_cli.plant.disturbances import Disturbance
+from hwbc_cli.plant.falls import FallCheck, FallLimits
+from hwbc_cli.plant.params import PlantParams
+
+
+class Plant:
+    """One MuJoCo simulation of a robot's scene. Time t = 0 at reset()."""
+
+    def __init__(
+        self,
+        robot: Robot,
+        disturbances: Sequence[Disturbance] = (),
+        plant: PlantParams | None = None,
+        control_dt: float = CONTROL_DT,
+        contacts: ContactSet | None = None,
+        fall_limits: FallLimits | None = None,
+    ) -> None:
+        """disturbances: on the plant only (plant/disturbances.py). plant: joint friction of the
+        simulated robot. contacts: whose wrenches are measured and which must stay on the floor
+        (default: the robot's contact set)."""
+        self.robot = robot
+        self.model = copy.deepcopy(robot.mj_model)  # plant-only changes stay out of the robot
+        plant = plant or PlantParams()
+        self.model.dof_damping[robot.state_map.dof_idx] = plant.joint_damping
+        self.model.dof_frictionloss[robot.state_map.dof_idx] = plant.joint_friction
+        self.data = mujoco.MjData(self.model)
+        self.disturbances = tuple(disturbances)
+        self._apply = [d.bind(self.model, robot.site_ids) for d in self.disturbances]
+        self.substeps = max(1, round(control_dt / self.model.opt.timestep))
+        self.contacts = contacts or robot.contacts
+        sites = [robot.site_ids[c] for c in self.contacts.names]
+        self._contact_sites = sites
+        self._contact_bodies = [int(self.model.site_bodyid[s]) for s in sites]
+        self.falls = FallCheck(
+            fall_limits or FallLimits(),
+            robot.state_map.free_qpos,
+            list(zip(self.contacts.names, sites, strict=True)),
+        )
+        self._t0 = 0.0
+
+    @property
+    def t(self) -> float:
+        return float(self.data.time) - self._t0
+
+    def reset(self, qpos: np.ndarray, qvel: np.ndarray, t0: float = 0.0) -> None:
+        mujoco.mj_resetData(self.model, self.data)
+        self.data.qpos[:] = qpos
+        self.data.qvel[:] = qvel
+        mujoco.mj_forward(self.model, self.data)
+        self._t0 = float(self.data.time) - t0
+        self.falls.start(self.data)
+
+    def state(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.data.qpos.copy(), self.data.qvel.copy()
+
+    def step(self, tau: np.ndarray) -> None:
+        """Apply joint torques (pinocchio joint order) for one control period.
+
+        A non-finite torque never reaches MuJoCo: SimulationError, and the plant is left untouched."""
+        tau = np.asarray(tau, dtype=float)
+        if tau.shape != (len(self.robot.state_map.act_idx),) or not np.all(np.isfinite(tau)):
+            bad = [
+                j for j, x in zip(self.robot.joint_names, np.ravel(tau), strict=False) if not np.isfinite(x)
+            ]
+            raise SimulationError(
+                f"refused joint torques at t = {self.t:.3f} s: "
+                + (f"non-finite for {', '.join(bad)}" if bad else f"shape {tau.shape}")
+            )
+        self.data.ctrl[self.robot.state_map.act_idx] = tau
+        self.data.xfrc_applied[:] = 0.0
+        t = self.t
+        for apply in self._apply:
+            apply(self.data, t)
+        for _ in range(self.substeps):
+            mujoco.mj_step(self.model, self.data)
+
+    def contact_wrenches(self) -> np.ndarray:
+        """Measured wrench of the environment on each contact, (force; moment) in its contact frame
+        at the frame's origin. Stacked in the order of the contact set: (6ψ,)."""
+        out = np.zeros(6 * len(self._contact_sites))
+        c6 = np.zeros(6)
+        for i in range(self.data.ncon):
+            con = self.data.contact[i]
+            b1, b2 = self.model.geom_bodyid[con.geom1], self.model.geom_bodyid[con.geom2]
+            for k, body in enumerate(self._contact_bodies):
+                if body not in (b1, b2):
+                    continue
+                mujoco.mj_contactForce(self.model, self.data, i, c6)
+                frame = con.frame.reshape(3, 3)  # rows: contact axes in W
+                f_w = frame.T @ c6[:3]  # force of geom1 on geom2
+                if body == b1:
+                    f_w = -f_w
+                site = self._contact_sites[k]
+                R_s = self.data.site_xmat[site].reshape(3, 3)
+                m_w = np.cross(con.pos - self.data.site_xpos[site], f_w)
+                out[6 * k : 6 * k + 3] += R_s.T @ f_w
+                out[6 * k + 3 : 6 * k + 6] += R_s.T @ m_w
+        return out
+
+    def fall_reason(self) -> str | None:
+        """Why the robot counts as fallen now, or None (plant/falls.py)."""
+        return self.falls.reason(self.data)
+
+    def settings(self) -> dict[str, Any]:
+        """The contact-relevant simulation settings, for run.json (DESIGN.md §9)."""
+        m = self.model
+        return {
+            "timestep": float(m.opt.timestep),
+            "integrator": mujoco.mjtIntegrator(m.opt.integrator).name,
+            "cone": mujoco.mjtCone(m.opt.cone).name,
+            "impratio": float(m.opt.impratio),
+            "foot_geoms": [
+                {"name": mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or str(g), "condim": int(m.geom_condim[g]),
+                 "friction": m.geom_friction[g].tolist(), "solref": m.geom_solref[g].tolist(),
+                 "solimp": m.geom_solimp[g].tolist()}
+                for g in range(m.ngeom) if m.geom_contype[g] & 1 and m.geom_bodyid[g] != 0
+            ],
+        }  # fmt: skip

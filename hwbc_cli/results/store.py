@@ -1,0 +1,193 @@
+"""The results store (DESIGN.md §10): the one owner of a results folder's layout, run ids,
+atomic writes, summary.csv and the figures.
+
+    DIR/<scenario>/<variant>/timeseries.csv, run.json     one run (`write`)
+    DIR/<scenario>/summary.csv, figure.png, figure.pdf    rebuilt from the run folders (`finish`)
+
+A summary only ever combines runs of the same resolved scenario (same `scenario_hash`, which covers
+the robot's files as well as the scenario), so runs of two robots or two configurations never mix.
+Every file is written atomically through a temporary name unique to host, process and call.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import math
+import os
+import secrets
+import socket
+import time
+import uuid
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from hwbc_cli import __version__
+from hwbc_cli.experiment.loop import LOG_EVERY, Outcome
+from hwbc_cli.experiment.scenario import Scenario
+from hwbc_cli.results import provenance
+from hwbc_cli.results.metrics import summarize
+
+log = logging.getLogger(__name__)
+FLOAT_FORMAT = "%.9g"  # every CSV hwbc writes: 9 significant digits
+RUN_FILES = ("timeseries.csv", "run.json")
+SCENARIO_FILES = ("summary.csv", "figure.png", "figure.pdf")
+
+
+@dataclass(frozen=True)
+class RunRecord:
+    scenario: str
+    variant: str
+    status: str  # ok | fell | interrupted | error
+    reason: str
+    folder: Path
+
+
+def scenario_hash(scenario: Scenario) -> str:
+    """Identifies a resolved scenario: its every field (robot name included) and its robot's files."""
+    text = json.dumps(scenario.to_dict(), sort_keys=True) + scenario.robot_digest
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def temporary_name(path: Path) -> Path:
+    """A sibling of path no other writer uses: host, process id and a random part."""
+    host = "".join(c if c.isalnum() or c in "-_" else "_" for c in socket.gethostname())[:32]
+    return path.with_name(f".{path.name}.tmp-{host}-{os.getpid()}-{secrets.token_hex(4)}")
+
+
+def write_atomic(path: Path, data: str | bytes) -> None:
+    """Write to a temporary file in the same folder, then rename: never a half-written file."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = temporary_name(path)
+    try:
+        with open(tmp, "wb") as fh:
+            fh.write(data.encode() if isinstance(data, str) else data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:  # also KeyboardInterrupt: no temporary file is left behind
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+class ResultsStore:
+    """A results folder. Only this class decides where a run's files go."""
+
+    def __init__(self, root: Path) -> None:
+        self.root = Path(root)
+
+    def run_dir(self, scenario: str, variant: str) -> Path:
+        return self.root / scenario / variant
+
+    def begin(self, scenario: Scenario, variant: str) -> Path:
+        """Before a run starts: an older run's files in its folder never survive a new start, and the
+        scenario's summary and figure go until `finish` rebuilds them (no summary that disagrees
+        with the folders)."""
+        folder = self.run_dir(scenario.name, variant)
+        folder.mkdir(parents=True, exist_ok=True)
+        for stale in (*RUN_FILES, *(f.name for f in folder.glob(".*.tmp*"))):
+            (folder / stale).unlink(missing_ok=True)
+        for stale in SCENARIO_FILES:
+            (folder.parent / stale).unlink(missing_ok=True)
+        return folder
+
+    def write(self, out: Outcome) -> RunRecord:
+        """The run's time series and run.json."""
+        folder = self.run_dir(out.scenario.name, out.variant)
+        if out.timeseries is not None:
+            write_atomic(
+                folder / "timeseries.csv", out.timeseries.to_csv(index=False, float_format=FLOAT_FORMAT)
+            )
+        write_atomic(folder / "run.json", json.dumps(run_info(out), indent=2) + "\n")
+        return RunRecord(out.scenario.name, out.variant, out.status, out.reason, folder)
+
+    def finish(self, scenario: Scenario) -> pd.DataFrame:
+        """Rebuild DIR/<scenario>/summary.csv and the figure from the variant folders of this exact
+        scenario (same scenario hash); folders of another configuration are left out, with a warning."""
+        from hwbc_cli.results.plots import scenario_figure  # matplotlib only when a figure is made
+
+        folder = self.root / scenario.name
+        included, excluded = self.sources(scenario)
+        for variant, why in excluded.items():
+            log.warning("%s left out of summary.csv: %s; rerun it or delete it", folder / variant, why)
+        frames, series = [], {}
+        for variant, info in included.items():
+            df = pd.read_csv(folder / variant / "timeseries.csv")
+            series[variant] = (df, info)
+            frames.append(
+                summarize(df, scenario.name, variant, scenario.evaluate, scenario.steady_state_window)
+            )
+        summary = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+        if frames:
+            write_atomic(folder / "summary.csv", summary.to_csv(index=False, float_format=FLOAT_FORMAT))
+            for ext, data in scenario_figure(scenario, series).items():
+                write_atomic(folder / f"figure.{ext}", data)
+        else:  # nothing of this configuration left: an older summary or figure would mislead
+            for name in SCENARIO_FILES:
+                (folder / name).unlink(missing_ok=True)
+        return summary
+
+    def sources(self, scenario: Scenario) -> tuple[dict[str, dict[str, Any]], dict[str, str]]:
+        """The variant folders `finish` uses ({variant: run.json}) and those it leaves out
+        ({variant: why}): only complete folders of this exact scenario (same scenario hash)."""
+        folder, h = self.root / scenario.name, scenario_hash(scenario)
+        included: dict[str, dict[str, Any]] = {}
+        excluded: dict[str, str] = {}
+        for variant in scenario.variants:
+            vdir = folder / variant
+            if not all((vdir / f).is_file() for f in RUN_FILES):
+                continue
+            try:
+                info = json.loads((vdir / "run.json").read_text())
+            except (OSError, ValueError) as exc:
+                excluded[variant] = f"unreadable run.json ({exc})"
+                continue
+            if not isinstance(info, dict) or info.get("scenario_hash") != h:
+                other = info.get("robot") if isinstance(info, dict) else None
+                what = f"robot {other}" if other and other != scenario.robot else "other scenario hash"
+                excluded[variant] = f"from another configuration of {scenario.name} ({what})"
+                continue
+            included[variant] = info
+        return included, excluded
+
+
+def run_info(out: Outcome) -> dict[str, Any]:
+    """run.json: status, the resolved scenario, provenance, the plant's settings, tick statistics."""
+    s = out.scenario
+    tick_us = out.tick_s * 1e6
+    info: dict[str, Any] = {
+        "status": out.status,
+        "reason": out.reason,
+        "t_end": round(out.t_end, 6) if math.isfinite(out.t_end) else None,
+        "run_id": f"{time.strftime('%Y%m%dT%H%M%S', time.gmtime(out.started))}-{uuid.uuid4().hex[:8]}",
+        "scenario": s.to_dict(),
+        "scenario_file": str(s.path),
+        "scenario_hash": scenario_hash(s),
+        "variant": out.variant,
+        "robot": s.robot,
+        "robot_digest": s.robot_digest,
+        "hwbc_version": __version__,
+        "git_revision": provenance.git_revision(),
+        "packages": provenance.package_versions(),
+        "contact": out.contact,
+        "wall_time_s": round(out.wall_time_s, 3),
+        "started": time.strftime("%Y-%m-%dT%H:%M:%S%z", time.localtime(out.started)),
+        "ticks": int(len(tick_us)),
+        "qp_status_ticks": out.qp_status,  # ticks per QP status; `failed` ticks held the previous torque
+        "tick_us": {
+            k: float(f(tick_us))
+            for k, f in (("median", np.median), ("p99", lambda x: np.percentile(x, 99)), ("max", np.max))
+        }
+        if len(tick_us)
+        else {},  # fmt: skip
+        "log_every_ticks": LOG_EVERY,
+        "threads": provenance.threads(),
+    }
+    if out.traceback:
+        info["traceback"] = out.traceback
+    return info

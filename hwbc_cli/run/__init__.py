@@ -1,0 +1,1 @@
+"""Executors behind one interface (base.Executor): serial, the local process pool; `run_batch`."""
