@@ -28,10 +28,11 @@ test: $(STAMP)  ## run the whole test suite (what CI runs)
 test-fast: $(STAMP)  ## the test suite without the long closed-loop simulations
 	$(PY) -m pytest -n 2 --dist loadfile -m "not slow"
 
-lint: $(STAMP)  ## ruff lint + format check, mypy
+lint: $(STAMP)  ## ruff lint + format check, mypy, import-linter contracts (the layers)
 	$(VENV)/bin/ruff check hwbc_cli tests robots benchmarks
 	$(VENV)/bin/ruff format --check hwbc_cli tests robots benchmarks
 	$(VENV)/bin/mypy hwbc_cli
+	$(VENV)/bin/lint-imports
 
 check: lint test  ## lint + types + tests
 

@@ -9,8 +9,9 @@ import contextlib
 import logging
 import os
 import signal
+from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.console import Console
@@ -19,6 +20,10 @@ from rich.text import Text
 from rich.traceback import Traceback
 
 from hwbc_cli.errors import HwbcError, interrupt_in
+
+if TYPE_CHECKING:  # the CLI imports the heavy modules only in the command that needs them
+    from hwbc_cli.experiment.scenario import Scenario
+    from hwbc_cli.results.store import RunRecord
 
 app = typer.Typer(
     no_args_is_help=True,
@@ -116,7 +121,7 @@ def list_robots(
     console.print(table)
 
 
-def _load(paths: list[Path], debug: bool, robot: str | None = None):  # type: ignore[no-untyped-def]
+def _load(paths: list[Path], debug: bool, robot: str | None = None) -> list[Scenario]:
     from hwbc_cli.experiment.scenario import load_scenarios
 
     try:
@@ -169,7 +174,7 @@ def run(
         raise typer.Exit(code=1)
 
 
-def _check_variants(loaded, variants: list[str]) -> None:  # type: ignore[no-untyped-def]
+def _check_variants(loaded: list[Scenario], variants: list[str]) -> None:
     """Every --variant is known and listed by every scenario."""
     from hwbc_cli.control.variants import get_variant
 
@@ -185,7 +190,7 @@ def _check_variants(loaded, variants: list[str]) -> None:  # type: ignore[no-unt
 
 
 @contextlib.contextmanager
-def _progress_bar(pairs):  # type: ignore[no-untyped-def]
+def _progress_bar(pairs: list[tuple[Scenario, str]]) -> Iterator[Callable[[str, float], None]]:
     """A bar per run on stderr; yields update(run key, fraction)."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -196,7 +201,7 @@ def _progress_bar(pairs):  # type: ignore[no-untyped-def]
         yield lambda key, f: bar.update(tasks[key], completed=f)
 
 
-def _results_table(records, out: Path) -> None:  # type: ignore[no-untyped-def]
+def _results_table(records: list[RunRecord], out: Path) -> None:
     table = Table(title=f"results in {out}")
     for col in ("scenario", "variant", "status", "reason", "folder"):
         table.add_column(col)
@@ -219,7 +224,7 @@ def _check_out(out: Path) -> None:
         raise HwbcError(f"--out: {existing} is not writable")
 
 
-def _stale_notes(loaded, records, out: Path) -> None:  # type: ignore[no-untyped-def]
+def _stale_notes(loaded: list[Scenario], records: list[RunRecord], out: Path) -> None:
     """Say which variant results in each summary.csv did not come from this invocation (folders of
     another configuration are left out, with a warning, by finish_scenario): a rerun never mixes
     old and new results silently."""

@@ -7,15 +7,15 @@ from __future__ import annotations
 
 import functools
 import logging
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Protocol
 
 from hwbc_cli.results.store import ResultsStore, RunRecord
-from hwbc_cli.run.job import Job, run_job
+from hwbc_cli.run.job import Job, Notify, run_job
+from hwbc_cli.run.pool import ProcessPoolExecutor
 
 log = logging.getLogger(__name__)
-Notify = Callable[[str, float], None]  # (job key, fraction done), called in the calling process
 
 
 class Executor(Protocol):
@@ -43,8 +43,6 @@ class SerialExecutor:
 
 def executor_for(jobs: int) -> Executor:
     """The serial executor for one job at a time, else the local process pool."""
-    from hwbc_cli.run.pool import ProcessPoolExecutor
-
     return SerialExecutor() if jobs <= 1 else ProcessPoolExecutor(jobs)
 
 

@@ -10,6 +10,8 @@ from hwbc_cli.experiment.loop import Progress, simulate
 from hwbc_cli.experiment.scenario import Scenario
 from hwbc_cli.results.store import ResultsStore, RunRecord
 
+Notify = Callable[[str, float], None]  # (job key, fraction done), called in the calling process
+
 
 @dataclass(frozen=True)
 class Job:

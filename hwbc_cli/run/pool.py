@@ -15,8 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from hwbc_cli.results.store import ResultsStore, RunRecord
-from hwbc_cli.run.base import Notify
-from hwbc_cli.run.job import Job, run_job
+from hwbc_cli.run.job import Job, Notify, run_job
 
 log = logging.getLogger(__name__)
 _WORKER: dict[str, Any] = {}  # in a pool process: the parent's progress queue and stop event
