@@ -5,29 +5,10 @@ from __future__ import annotations
 import json
 import os
 import subprocess
-import sys
-from pathlib import Path
 
 import pandas as pd
 import pytest
-
-ROOT = Path(__file__).resolve().parent.parent
-HWBC = [sys.executable, "-m", "hwbc_cli"]
-
-
-def hwbc(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess[str]:
-    env = {**os.environ, "COLUMNS": "200", "MPLBACKEND": "Agg"}
-    return subprocess.run([*HWBC, *args], cwd=cwd, capture_output=True, text=True, env=env, timeout=900)
-
-
-def short_scenario(tmp_path: Path, **overrides: str) -> Path:
-    text = (ROOT / "scenarios" / "com_step.yaml").read_text()
-    text = text.replace("duration: 8.0", "duration: 1.5").replace("settle_time: 2.0", "settle_time: 0.5")
-    for old, new in overrides.items():
-        text = text.replace(old, new)
-    path = tmp_path / "short.yaml"
-    path.write_text(text)
-    return path
+from helpers import HWBC, ROOT, hwbc, short_scenario
 
 
 def test_list_shows_toro():

@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 import yaml
 from conftest import yaml_paths
+from helpers import ROOT, VALUES
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -18,7 +19,6 @@ from hwbc_cli.control.variants import VARIANTS
 from hwbc_cli.errors import ScenarioError
 from hwbc_cli.experiment.scenario import Load, TrajectorySpec, load_scenario, load_scenarios
 
-ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = ("com_step", "com_rotation", "hand_step", "hand_trajectory", "hand_loads")
 # A minimal robot file: the spec's required keys and an MJCF with the sites and bodies it names.
 SPEC = (
@@ -326,19 +326,7 @@ def test_shipped_scenarios_load_against_the_real_robots():
 # -- fuzz ----------------------------------------------------------------------------------------------------
 
 VALID = yaml.safe_load(BASE)
-SCALARS = st.one_of(
-    st.none(),
-    st.booleans(),
-    st.integers(min_value=-(10**30), max_value=10**30),
-    st.floats(allow_nan=True),
-    st.text(max_size=20),
-    st.sampled_from(["hro", "com", "hand_r", "step", "ramped_sine", "toro", "minibot"]),
-)
-VALUES = st.recursive(
-    SCALARS,
-    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=8), inner, max_size=3),
-    max_leaves=8,
-)
+
 
 
 def _load_text(text: str) -> None:

@@ -25,10 +25,9 @@ import pandas as pd
 import pytest
 import yaml
 from conftest import yaml_paths
+from helpers import HWBC, ROOT, VALUES, hwbc, short_scenario
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from test_cli import HWBC, ROOT, hwbc, short_scenario
-from test_scenario import VALUES
 from typer.testing import CliRunner
 
 from hwbc_cli.cli import app

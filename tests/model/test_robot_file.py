@@ -15,7 +15,7 @@ import pinocchio as pin
 import pytest
 import yaml
 
-ROBOT_DIR = Path(__file__).resolve().parents[1] / "robots" / "toro"
+ROBOT_DIR = Path(__file__).resolve().parents[2] / "robots" / "toro"
 CFG = yaml.safe_load((ROBOT_DIR / "robot.yaml").read_text())
 FEET = {name: c["frame"] for name, c in CFG["contacts"].items()}
 HANDS = dict(CFG["frames"])

@@ -1,0 +1,45 @@
+"""Helpers several test packages share: the command line in a subprocess, a short scenario, fuzz values."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+from hypothesis import strategies as st
+
+ROOT = Path(__file__).resolve().parent.parent
+HWBC = [sys.executable, "-m", "hwbc_cli"]
+
+
+def hwbc(*args: str, cwd: Path = ROOT, env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
+    env = {**os.environ, "COLUMNS": "200", "MPLBACKEND": "Agg", **(env or {})}
+    return subprocess.run([*HWBC, *args], cwd=cwd, capture_output=True, text=True, env=env, timeout=900)
+
+
+def short_scenario(tmp_path: Path, name: str = "short.yaml", **overrides: str) -> Path:
+    """scenarios/com_step.yaml cut to 0.5 s settling and 1.5 s, with text replacements old=new."""
+    text = (ROOT / "scenarios" / "com_step.yaml").read_text()
+    text = text.replace("duration: 8.0", "duration: 1.5").replace("settle_time: 2.0", "settle_time: 0.5")
+    for old, new in overrides.items():
+        text = text.replace(old, new)
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+# Any YAML-like value: what the fuzz tests put into scenario files.
+SCALARS = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.integers(min_value=-(10**30), max_value=10**30),
+    st.floats(allow_nan=True),
+    st.text(max_size=20),
+    st.sampled_from(["hro", "com", "hand_r", "step", "ramped_sine", "toro", "minibot"]),
+)
+VALUES = st.recursive(
+    SCALARS,
+    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=8), inner, max_size=3),
+    max_leaves=8,
+)
