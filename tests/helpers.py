@@ -43,3 +43,23 @@ VALUES = st.recursive(
     lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=8), inner, max_size=3),
     max_leaves=8,
 )
+
+
+def copy_robot(root: Path, name: str, sites: dict[str, str] | None = None) -> Path:
+    """robots/toro copied to root/<name> (physics unchanged); sites: MJCF site renames old=new, which
+    robot.yaml follows. Returns root, a robots folder that also holds toro itself."""
+    import shutil
+
+    if not (root / "toro").exists():
+        shutil.copytree(ROOT / "robots" / "toro", root / "toro")
+    folder = root / name
+    if name != "toro":
+        shutil.copytree(ROOT / "robots" / "toro", folder)
+    spec = (folder / "robot.yaml").read_text().replace("name: toro", f"name: {name}")
+    xml = (folder / "toro.xml").read_text()
+    for old, new in (sites or {}).items():
+        xml = xml.replace(f'site name="{old}"', f'site name="{new}"')
+        spec = spec.replace(f": {old}\n", f": {new}\n").replace(f"frame: {old},", f"frame: {new},")
+    (folder / "toro.xml").write_text(xml)
+    (folder / "robot.yaml").write_text(spec)
+    return root

@@ -130,8 +130,8 @@ class _SpecReader(NodeReader):
 
     def spec(self, root: Node, path: Path, folder_name: str) -> RobotSpec:
         top = self.mapping(root, "", _TOP_KEYS, _REQUIRED)
-        for k, v in top.items():
-            self._mark(v, k)
+        for k, _ in root.value:  # a section's messages point at its key's line
+            self._mark(k, k.value)
         name = self.string(top["name"], "name")
         if name != folder_name:
             self.fail(top["name"], "name", f"{name!r} differs from the folder's name {folder_name!r}")

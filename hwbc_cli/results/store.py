@@ -54,10 +54,15 @@ def scenario_hash(scenario: Scenario) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
+def _writer_id() -> str:
+    """host-pid of this process (two hosts that share a results folder can have equal pids)."""
+    host = "".join(c if c.isalnum() or c in "-_" else "_" for c in socket.gethostname())[:32]
+    return f"{host}-{os.getpid()}"
+
+
 def temporary_name(path: Path) -> Path:
     """A sibling of path no other writer uses: host, process id and a random part."""
-    host = "".join(c if c.isalnum() or c in "-_" else "_" for c in socket.gethostname())[:32]
-    return path.with_name(f".{path.name}.tmp-{host}-{os.getpid()}-{secrets.token_hex(4)}")
+    return path.with_name(f".{path.name}.tmp-{_writer_id()}-{secrets.token_hex(4)}")
 
 
 def write_atomic(path: Path, data: str | bytes) -> None:

@@ -328,7 +328,6 @@ def test_shipped_scenarios_load_against_the_real_robots():
 VALID = yaml.safe_load(BASE)
 
 
-
 def _load_text(text: str) -> None:
     """Load `text` as a scenario: it either loads or raises ScenarioError; anything else fails the test."""
     with tempfile.TemporaryDirectory() as d:
