@@ -19,8 +19,7 @@ loads:
   - {frame: hand_r, mass: 5.0, onset: 1.0}
   - {frame: hand_l, mass: 5.0, onset: 1.0}
 # The paper ran this one on the real TORO, whose joints have friction (the paper names it as the dominant
-# coupling, Sec. III). The simulated plant gets viscous joint damping, which the controller does not know.
-# Without it the frictionless plant resonates with the 0.6 Hz hand motion and Int-over-CoM and HRO fall
-# (README, "Deviations from the paper"). Set joint_damping: 0 to see that.
+# coupling, Sec. III). The simulated plant gets viscous joint damping for it, which the controller does not
+# know (README, "Deviations from the paper").
 plant:
   joint_damping: 2.0
