@@ -47,11 +47,15 @@ def robots(tmp_path: Path) -> Path:
     ],
 )  # fmt: skip
 def test_spec_errors_name_file_line_and_field(robots, old, new, marker, field, fragment):
+    _assert_error(robots, load_spec, old, new, marker, field + ":", fragment)
+
+
+def _assert_error(robots, load, old, new, marker, field, fragment):  # type: ignore[no-untyped-def]
     path = _edit(robots, old, new)
     with pytest.raises(ModelError) as e:
-        load_spec("toro", robots)
+        load("toro", robots)
     msg = str(e.value)
-    assert msg.startswith(f"{path}:{_line(path, marker)}: {field}: "), msg
+    assert msg.startswith(f"{path}:{_line(path, marker)}: {field}"), msg
     assert fragment in msg, msg
 
 
@@ -66,12 +70,7 @@ def test_spec_errors_name_file_line_and_field(robots, old, new, marker, field, f
 )  # fmt: skip
 def test_engine_level_errors_name_the_robot_file_line(robots, old, new, marker, field, fragment):
     """Checks that need the MJCF (sites and joints exist) still point at robot.yaml's line."""
-    path = _edit(robots, old, new)
-    with pytest.raises(ModelError) as e:
-        load_robot("toro", robots)
-    msg = str(e.value)
-    assert msg.startswith(f"{path}:{_line(path, marker)}: {field}"), msg
-    assert fragment in msg, msg
+    _assert_error(robots, load_robot, old, new, marker, field, fragment)
 
 
 def test_robot_gains_are_the_defaults_and_checked(robots):
