@@ -17,7 +17,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def run_folder(folder: Path, out: Path) -> tuple[list[RunRecord], pd.DataFrame]:
     scenarios = load_scenarios([folder], robots_dir())
-    records = run_batch([(s, v) for s in scenarios for v in s.variants], out, jobs=2)
+    records = run_batch([(s, v) for s in scenarios for v in s.variants], out, executor=2)
     summary, _ = load_results(out)
     return records, summary
 
