@@ -390,4 +390,11 @@ class _Reader(NodeReader):
                 changes[key] = self.overrides(v, p, defaults.gains, strict, high=MAX_GAIN)
             elif key == "contact":
                 changes[key] = self.overrides(v, p, defaults.contact, lambda f: f != "f_min")
-        return replace(defaults, **changes)
+        params = replace(defaults, **changes)
+        if params.friction == "cone" and params.qp_backend != "clarabel":
+            self.fail(
+                entries["friction"], "controller.friction",
+                f"'cone' (the exact friction cone, a second-order cone) needs qp_backend: clarabel, "
+                f"not {params.qp_backend} (or use friction: pyramid)",
+            )  # fmt: skip
+        return params

@@ -85,6 +85,10 @@ BAD_FIELDS = {
         "robot: toro", "robot: toro\nloads: [{frame: hand_x, mass: 5}]", "loads:", "loads[0].frame",
         "'hand_x' is not a role (hand_r, hand_l, sole_r, sole_l), site or body of robot toro",
     ),
+    "cone without clarabel": (
+        "robot: toro", "robot: toro\ncontroller: {friction: cone}", "controller:", "controller.friction",
+        "needs qp_backend: clarabel, not daqp",
+    ),
     "malformed YAML": ("duration: 1.5", "duration: 1.5\n  evaluate: [x", "evaluate: [x", "", "invalid YAML"),
 }  # fmt: skip
 
