@@ -117,7 +117,7 @@ class Controller:
             else:
                 self._complain("non-finite state")
         except WrenchQPError as exc:
-            self._complain(f"{exc}; using its clipped fallback")
+            self._complain(str(exc), "applying the clipped fallback torque (F_bal^d, eq. 17)")
             sol = exc.fallback
         except (np.linalg.LinAlgError, RuntimeError, ValueError) as exc:  # singular Λ, solver abort
             self._complain(f"wrench QP could not be solved ({type(exc).__name__}: {exc})")
@@ -138,11 +138,12 @@ class Controller:
         self._last_tau = tau
         return tau, F_bal, status, relaxed
 
-    def _complain(self, msg: str) -> None:
-        """Log a failed tick: the first one, then every 1000th (a bad run must not flood the log)."""
+    def _complain(self, msg: str, action: str = "holding the previous torque") -> None:
+        """Log a failed tick and what the controller does instead: the first one, then every 1000th
+        (a bad run must not flood the log)."""
         self._failures += 1
         if self._failures == 1 or self._failures % 1000 == 0:
-            log.error("%s; holding the previous torque (failed ticks so far: %d)", msg, self._failures)
+            log.error("%s; %s (failed ticks so far: %d)", msg, action, self._failures)
 
 
 def compile_kernels(robot: Robot | str = "toro") -> float:

@@ -259,21 +259,34 @@ def wrench_map(J_bal, R_feet):
     return G
 
 
+# A row whose largest scaled entry is below this fraction of the largest row's is round-off (the
+# wrist rows at the standing state are ~5e-17 against ~1e2): it is treated as zero, not scaled up.
+NEGLIGIBLE_ROW = 1e-12
+
+
 @kernel
 def scale_rows(A_raw, lo, hi, D, z_d, A, lb, ub):
     """The one scaling of the wrench QP's rows (wrench_qp.problem): with x = D⁻¹ (u + z_d), the rows
     lo <= A_raw x <= hi become lb <= A u <= ub with A = A_raw D⁻¹ scaled to max_j |A_ij| = 1 per row
-    and the bounds shifted by A z_d. Written into A, lb, ub."""
+    and the bounds shifted by A z_d. A row negligible against the largest (NEGLIGIBLE_ROW) becomes
+    exactly zero with its bounds unscaled (lo <= 0 <= hi: satisfied or not whatever u is), instead of
+    round-off blown up to a unit row with bounds of ~1e17. Written into A, lb, ub."""
     m, nx = A_raw.shape
+    norms = np.zeros(m)
     for i in range(m):
-        rn = 0.0
         for j in range(nx):
             a = A_raw[i, j] / D[j]
             A[i, j] = a
-            if abs(a) > rn:
-                rn = abs(a)
-        if rn == 0.0:  # an all-zero row keeps the scale 1
-            rn = 1.0
+            if abs(a) > norms[i]:
+                norms[i] = abs(a)
+    floor = NEGLIGIBLE_ROW * norms.max() if m > 0 else 0.0
+    for i in range(m):
+        rn = norms[i]
+        if rn <= floor or rn == 0.0:
+            for j in range(nx):
+                A[i, j] = 0.0
+            lb[i], ub[i] = lo[i], hi[i]
+            continue
         Az = 0.0
         for j in range(nx):
             A[i, j] /= rn

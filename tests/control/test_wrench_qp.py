@@ -264,3 +264,39 @@ def test_qp_check_rejects_non_finite_and_violating_solutions():
     z = np.array([0.5, 0.5])
     assert kernels.feasible(A, lb, ub, np.zeros(2), np.ones(2), z, z_d, 1e-6)
     assert not kernels.feasible(A, lb, ub, np.zeros(2), np.array([0.4, 1.0]), z, z_d, 1e-6)
+
+
+@pytest.mark.parametrize("variant", ["int_over_com", "com_over_int", "hro"])
+def test_the_standing_state_is_solved_by_every_backend(robot, variant, caplog):
+    """At the standing posture the torque rows of the wrist joints are pure round-off (~5e-17): the
+    scaling treats them as zero rows. Scaled up to unit rows with bounds of ~1e17 they made Clarabel
+    stop after one iteration and every run start with a failed tick."""
+    import dataclasses
+    import logging
+
+    from hwbc_cli.control.controller import Controller
+    from hwbc_cli.control.params import QP_BACKENDS, for_robot
+
+    q, v = robot.q_stand.copy(), np.zeros(robot.model.nv)
+    F = {}
+    with caplog.at_level(logging.DEBUG, logger="hwbc_cli"):
+        for backend in QP_BACKENDS:
+            ctrl = Controller(robot, variant, dataclasses.replace(for_robot(robot.spec), qp_backend=backend))
+            res = ctrl.tick(q, v, ctrl.capture_reference(q))
+            assert res.qp_status == "optimal", backend
+            F[backend] = res.F_bal
+    assert not [r for r in caplog.records if r.levelno >= logging.DEBUG and "wrench QP" in r.getMessage()]
+    for backend in QP_BACKENDS:  # active-set and interior-point agree to the interior point's tolerance
+        np.testing.assert_allclose(F[backend], F["daqp"], rtol=1e-6, atol=1e-6)
+
+
+def test_negligible_rows_are_zero_rows_with_their_bounds_kept():
+    from hwbc_cli.control.wrench_qp.problem import scale
+
+    A_raw = np.array([[2.0, 0.0], [5e-17, -3e-17], [0.0, 0.0]])
+    A, lb, ub = scale(
+        A_raw, np.array([-1.0, -20.0, -3.0]), np.array([1.0, 20.0, 3.0]), np.ones(2), np.array([1.0, 0.0])
+    )
+    np.testing.assert_array_equal(A, [[1.0, 0.0], [0.0, 0.0], [0.0, 0.0]])
+    np.testing.assert_array_equal(lb, [-0.5 - 1.0, -20.0, -3.0])
+    np.testing.assert_array_equal(ub, [0.5 - 1.0, 20.0, 3.0])

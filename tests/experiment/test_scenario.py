@@ -181,8 +181,20 @@ def test_plain_exponent_number_is_read_as_number(tmp_path, robots):
         (20, "  gains: {K_pose: 0}", 20, "controller.gains.K_pose", "must be > 0"),
         (20, "  gains: {D_c: [-1, 0, 0]}", 20, "controller.gains.D_c[0]", "must be >= 0"),
         (21, "  contact: {mu: 0}", 21, "controller.contact.mu", "must be > 0"),
-        (18, "  friction: cone", 18, "controller.friction", "'cone' (the exact friction cone, a second-order cone) needs qp_backend: clarabel, not daqp"),
-        (18, "  qp_backend: qpoases\n  friction: cone", 19, "controller.friction", "needs qp_backend: clarabel, not qpoases"),
+        (
+            18,
+            "  friction: cone",
+            18,
+            "controller.friction",
+            "'cone' (the exact friction cone, a second-order cone) needs qp_backend: clarabel, not daqp",
+        ),
+        (
+            18,
+            "  qp_backend: qpoases\n  friction: cone",
+            19,
+            "controller.friction",
+            "needs qp_backend: clarabel, not qpoases",
+        ),
         (
             12,
             SINE_R % "amplitude_deg: 12, frequency: 0",

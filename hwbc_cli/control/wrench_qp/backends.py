@@ -1,8 +1,8 @@
 """Backend plumbing of the wrench QP (solver.py, tick.py): qpOASES through casadi, DAQP, Clarabel.
 
 Each stage QP arrives here scaled and shifted: min 1/2 |u|^2 s.t. lb <= A u <= ub, lbz <= u <= ubz
-(rows with lb == ub are equalities). The solvers return u, or None when the backend reports failure;
-problem.feasible checks every returned u itself.
+(rows with lb == ub are equalities). The solvers return (u, status): u is None when the backend reports
+failure, status is the backend's own word for the outcome; problem.feasible checks every returned u itself.
 """
 
 from __future__ import annotations
@@ -25,6 +25,9 @@ import scipy.sparse as sp
 # tolerance stays at its default (1e-12).
 DAQP_SETTINGS = {"primal_tol": 1e-9}
 DAQP_EQ = 5  # sense flag: equality (immutable + active)
+DAQP_FLAGS = {1: "optimal", 2: "soft optimal", -1: "infeasible", -2: "cycling", -3: "unbounded",
+              -4: "iteration limit", -5: "nonconvex", -6: "initial point infeasible"}  # fmt: skip
+Solved = tuple[np.ndarray | None, str]  # (u or None, the backend's status)
 
 
 @contextmanager
@@ -65,9 +68,11 @@ class CasadiBuffer:
         self.A = self.arg["a"].reshape(nx, m).T
         self.lb, self.ub, self.lbx, self.ubx = (self.arg[k] for k in ("lba", "uba", "lbx", "ubx"))
 
-    def solve(self) -> np.ndarray | None:
+    def solve(self) -> Solved:
         self._eval()
-        return self.res["x"].copy() if self._buf.stats()["success"] else None
+        stats = self._buf.stats()
+        status = str(stats.get("return_status", "success" if stats["success"] else "failed"))
+        return (self.res["x"].copy() if stats["success"] else None), f"qpOASES {status}"
 
 
 def qpoases_conic(name: str, nx: int, m: int) -> ca.Function:
@@ -79,7 +84,11 @@ def qpoases_conic(name: str, nx: int, m: int) -> ca.Function:
     return qp
 
 
-def solve_daqp(A, lb, ub, lbz, ubz) -> np.ndarray | None:
+def _daqp_status(flag: int) -> str:
+    return f"DAQP {DAQP_FLAGS.get(flag, f'exit flag {flag}')}"
+
+
+def solve_daqp(A, lb, ub, lbz, ubz) -> Solved:
     """One cold DAQP solve of the stage QP."""
     nx = A.shape[1]
     sense = np.zeros(nx + len(lb), dtype=np.int32)
@@ -88,7 +97,7 @@ def solve_daqp(A, lb, ub, lbz, ubz) -> np.ndarray | None:
     x, _, flag, _ = daqp.solve(
         np.eye(nx), np.zeros(nx), np.ascontiguousarray(A), bu, bl, sense, **DAQP_SETTINGS
     )
-    return np.asarray(x) if flag == 1 else None
+    return (np.asarray(x) if flag == 1 else None), _daqp_status(flag)
 
 
 class DaqpWarm:
@@ -99,7 +108,7 @@ class DaqpWarm:
         self._sense = sense
         self._daqp: daqp.Model | None = None
 
-    def solve(self, A: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray | None:
+    def solve(self, A: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> Solved:
         if self._daqp is None:
             self._daqp = daqp.Model()
             nx = A.shape[1]
@@ -110,8 +119,8 @@ class DaqpWarm:
         x, _, flag, _ = self._daqp.solve()
         if flag != 1:
             self._daqp = None  # start the next tick cold
-            return None
-        return np.asarray(x)
+            return None, _daqp_status(flag)
+        return np.asarray(x), _daqp_status(flag)
 
 
 def clarabel_settings() -> clarabel.DefaultSettings:
@@ -126,7 +135,7 @@ def clarabel_settings() -> clarabel.DefaultSettings:
     return s
 
 
-def solve_clarabel(A, lb, ub, lbz, ubz, z_d, D, settings, mu=None) -> np.ndarray | None:
+def solve_clarabel(A, lb, ub, lbz, ubz, z_d, D, settings, mu=None) -> Solved:
     """The stage QP with Clarabel; with `mu` (per contact), also the friction cones of eq. (14)."""
     nx, eq = len(z_d), np.flatnonzero(lb == ub)
     up, lo = np.flatnonzero(np.isfinite(ub) & (lb != ub)), np.flatnonzero(np.isfinite(lb) & (lb != ub))
@@ -149,4 +158,4 @@ def solve_clarabel(A, lb, ub, lbz, ubz, z_d, D, settings, mu=None) -> np.ndarray
     )
     sol = solver.solve()
     ok = sol.status in (clarabel.SolverStatus.Solved, clarabel.SolverStatus.AlmostSolved)
-    return np.asarray(sol.x) if ok else None
+    return (np.asarray(sol.x) if ok else None), f"Clarabel {sol.status}"

@@ -20,6 +20,7 @@ import numpy as np
 from hwbc_cli.control.params import FRICTION_MODELS, QP_BACKENDS, ControllerParams
 from hwbc_cli.control.wrench_qp.backends import (
     CasadiBuffer,
+    Solved,
     clarabel_settings,
     qpoases_conic,
     solve_clarabel,
@@ -100,13 +101,13 @@ class WrenchQP:
         A, lb, ub = scale(A, lb, ub, D, z_d)  # shift u = z - z_d: cost 1/2 |u|^2 is ~0 at the optimum,
         return A, lb, ub, lbz - z_d, ubz - z_d, z_d, D  # so gap tolerances bite
 
-    def _solve_qpoases(self, stage, A, lb, ub, lbz, ubz) -> np.ndarray | None:
+    def _solve_qpoases(self, stage, A, lb, ub, lbz, ubz) -> Solved:
         b = self._buffers[stage]
         b.A[:] = A
         b.lb[:], b.ub[:], b.lbx[:], b.ubx[:] = lb, ub, lbz, ubz
         return b.solve()
 
-    def _solve_clarabel(self, p, A, lb, ub, lbz, ubz, z_d, D) -> np.ndarray | None:
+    def _solve_clarabel(self, p, A, lb, ub, lbz, ubz, z_d, D) -> Solved:
         mu = p.mu if self.friction == "cone" else None
         return solve_clarabel(A, lb, ub, lbz, ubz, z_d, D, self._settings, mu)
 
@@ -123,29 +124,39 @@ class WrenchQP:
         """F_bal from eq. (12) s.t. (11), (13)-(16); tau from eq. (17); soft stages only if infeasible."""
         if (p.n_contacts, p.n_joints) != (self.psi, self.n) or set(p.r_tasks) != set(self.tasks):
             raise ValueError(f"problem does not match this WrenchQP ({self.psi}, {self.n}, {self.tasks})")
+        outcomes = []
         for stage in _STAGES if self.tasks else ("hard", "fallback"):
-            x = self._step(p, stage)
+            x, why = self._step(p, stage)
             if x is None:
-                log.debug("wrench QP stage %s infeasible (%s)", stage, self.backend)
+                log.debug("wrench QP stage %s not solved: %s", stage, why)
+                outcomes.append(f"{stage}: {why}")
                 continue
             if stage == "fallback":  # step 2: the soft stage on the part of m g0 that can be carried
                 log.debug("wrench QP: eq. (11) cannot hold, residual %s", np.round(x[-6:], 3))
-                x2 = self._step(replace(p, g_u=p.g_u - x[-6:]), "soft")
+                x2, _ = self._step(replace(p, g_u=p.g_u - x[-6:]), "soft")
                 x = x if x2 is None else x2
             return self._solution(p, stage, x)
         fb = self._solution(p, "failed", p.F_des.copy())
-        raise WrenchQPError(f"wrench QP infeasible even with soft constraints ({self.backend})", p, fb)
+        raise WrenchQPError(f"wrench QP: no stage solved ({'; '.join(outcomes)})", p, fb)
 
-    def _step(self, p: WrenchProblem, stage: str) -> np.ndarray | None:
-        """One stage: x = (F_bal, alpha, s) if the backend succeeded and the result passes our own check."""
+    def _step(self, p: WrenchProblem, stage: str) -> tuple[np.ndarray | None, str]:
+        """One stage: (x = (F_bal, alpha, s), "") if the backend succeeded and the result passes our
+        own check, else (None, why)."""
         A, lb, ub, lbz, ubz, z_d, D = self._assemble(p, stage)
         if self.backend == "qpoases":
-            z = self._solve_qpoases(stage, A, lb, ub, lbz, ubz)
+            z, status = self._solve_qpoases(stage, A, lb, ub, lbz, ubz)
         elif self.backend == "daqp":
-            z = solve_daqp(A, lb, ub, lbz, ubz)
+            z, status = solve_daqp(A, lb, ub, lbz, ubz)
         else:
-            z = self._solve_clarabel(p, A, lb, ub, lbz, ubz, z_d, D)
-        return (z + z_d) / D if self._feasible(p, z, A, lb, ub, lbz, ubz, z_d, D) else None
+            z, status = self._solve_clarabel(p, A, lb, ub, lbz, ubz, z_d, D)
+        if z is None:
+            return None, status
+        if not self._feasible(p, z, A, lb, ub, lbz, ubz, z_d, D):
+            return (
+                None,
+                f"{status}, but the solution violates a constraint by more than {FEAS_TOL:g} (scaled)",
+            )
+        return (z + z_d) / D, ""
 
     def _solution(self, p: WrenchProblem, stage: str, x: np.ndarray) -> WrenchSolution:
         K, n_s = self.sizes.get(stage, (0, 0))

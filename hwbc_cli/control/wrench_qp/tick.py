@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from hwbc_cli.control import kernels
-from hwbc_cli.control.wrench_qp.backends import DAQP_EQ, CasadiBuffer, DaqpWarm, qpoases_conic
+from hwbc_cli.control.wrench_qp.backends import DAQP_EQ, CasadiBuffer, DaqpWarm, Solved, qpoases_conic
 from hwbc_cli.control.wrench_qp.problem import FEAS_TOL, WrenchProblem, WrenchSolution, contact_rows, scale
 from hwbc_cli.control.wrench_qp.solver import WrenchQP
 
@@ -54,7 +54,7 @@ class FixedWrenchQP:
         self._daqp = DaqpWarm(sense)
         self.t_build = self.t_solve = 0.0
 
-    def _solve_hard(self) -> np.ndarray | None:
+    def _solve_hard(self) -> Solved:
         if self.qp.backend == "qpoases":
             return self._buf.solve()
         if self.qp.backend == "daqp":
@@ -76,7 +76,7 @@ class FixedWrenchQP:
         )
         A = self.A
         t1 = time.perf_counter()
-        z = self._solve_hard()
+        z, _ = self._solve_hard()  # a failed hard stage goes to the staged solver, which reports why
         t2 = time.perf_counter()
         self.t_build, self.t_solve = t1 - t0, t2 - t1
         if z is not None:
