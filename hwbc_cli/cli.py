@@ -203,11 +203,14 @@ def _progress_bar(pairs: list[tuple[Scenario, str]]) -> Iterator[Callable[[str, 
 
 def _results_table(records: list[RunRecord], out: Path) -> None:
     table = Table(title=f"results in {out}")
-    for col in ("scenario", "variant", "status", "reason", "folder"):
+    for col in ("scenario", "variant", "status", "reason", "joint limits", "folder"):
         table.add_column(col)
     for r in records:
-        color = "green" if r.status == "ok" else "red"
-        table.add_row(r.scenario, r.variant, Text(r.status, style=color), Text(r.reason), str(r.folder))
+        color = "red" if r.status != "ok" else "yellow" if r.joint_limits else "green"
+        limits = Text("+".join(r.joint_limits), style="yellow")
+        table.add_row(
+            r.scenario, r.variant, Text(r.status, style=color), Text(r.reason), limits, str(r.folder)
+        )
     console.print(table)
 
 

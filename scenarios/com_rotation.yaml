@@ -35,3 +35,19 @@ references:
 # (README, "Deviations from the paper"). Set joint_damping: 0 to see that.
 plant:
   joint_damping: 2.0
+# The paper's claims about this experiment (checked by `hwbc compare`): ratio = max(statistic of subject)
+# / min(statistic of others), held if bounds[0] <= ratio <= bounds[1]. "significantly smaller" = at most
+# half, "better" < 1, "comparable" within 2, "about equal" within 1.5 either way, "negligible" <= 1/5.
+claims:
+  - text: "Int-over-CoM and HRO both better than CoM-over-Int (right hand)"
+    quantity: hand_r_pos_err
+    statistic: rms
+    subject: [int_over_com, hro]
+    others: [com_over_int]
+    bounds: [0, 1]
+  - text: "Int-over-CoM about equal to HRO (experiment: difference not as evident as in simulation)"
+    quantity: hand_r_pos_err
+    statistic: rms
+    subject: [int_over_com]
+    others: [hro]
+    bounds: [0.666666667, 1.5]

@@ -16,3 +16,13 @@ references:
     position: {kind: step, time: 1.0, offset: [0.0, 0.0, 0.1]}
   hand_l:
     position: {kind: step, time: 1.0, offset: [0.0, 0.0, 0.1]}
+# The paper's claims about this experiment (checked by `hwbc compare`): ratio = max(statistic of subject)
+# / min(statistic of others), held if bounds[0] <= ratio <= bounds[1]. "significantly smaller" = at most
+# half, "better" < 1, "comparable" within 2, "about equal" within 1.5 either way, "negligible" <= 1/5.
+claims:
+  - text: "CoM-over-Int: CoM position error significantly smaller than the other two"
+    quantity: com_pos_err
+    statistic: peak
+    subject: [com_over_int]
+    others: [hro, int_over_com]
+    bounds: [0, 0.5]

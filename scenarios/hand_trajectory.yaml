@@ -44,3 +44,19 @@ references:
 # (README, "Deviations from the paper"). Set joint_damping: 0 to see that.
 plant:
   joint_damping: 2.0
+# The paper's claims about this experiment (checked by `hwbc compare`): ratio = max(statistic of subject)
+# / min(statistic of others), held if bounds[0] <= ratio <= bounds[1]. "significantly smaller" = at most
+# half, "better" < 1, "comparable" within 2, "about equal" within 1.5 either way, "negligible" <= 1/5.
+claims:
+  - text: "CoM-over-Int best in CoM position error"
+    quantity: com_pos_err
+    statistic: rms
+    subject: [com_over_int]
+    others: [hro, int_over_com]
+    bounds: [0, 1]
+  - text: "CoM-frame orientation error about equal for all three"
+    quantity: com_rot_err
+    statistic: rms
+    subject: [hro, int_over_com, com_over_int]
+    others: [hro, int_over_com, com_over_int]
+    bounds: [0, 1.5]

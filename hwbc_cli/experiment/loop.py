@@ -23,6 +23,7 @@ import pinocchio as pin
 from hwbc_cli.control.controller import Controller, TickResult
 from hwbc_cli.control.tasks import Reference
 from hwbc_cli.errors import interrupt_in
+from hwbc_cli.experiment.limits import JointLimitMonitor
 from hwbc_cli.experiment.quantities import position_error, rotation_error
 from hwbc_cli.experiment.references import References
 from hwbc_cli.experiment.scenario import Scenario
@@ -55,6 +56,7 @@ class Outcome:
     started: float = 0.0  # time.time() at the start
     wall_time_s: float = 0.0
     traceback: str = ""
+    joint_limits: dict[str, Any] = field(default_factory=dict)  # limits.JointLimitMonitor.report()
 
 
 def columns(robot: Robot) -> list[str]:
@@ -85,6 +87,7 @@ class _Run:
         self.refs = self._capture()
         self.n_settle = round(scenario.settle_time / CONTROL_DT)
         self.n_total = self.n_settle + round(scenario.duration / CONTROL_DT)
+        self.limits = JointLimitMonitor(robot.joint_names, robot.q_range, CONTROL_DT)
         self.rows: list[list[Any]] = []
         self.ticks: list[float] = []
         self.qp_status: dict[str, int] = {}
@@ -106,6 +109,7 @@ class _Run:
         self.plant.step(res.tau)
         qpos, qvel = self.plant.state()
         self.q, self.v = self.robot.state_map.to_pin(qpos, qvel)
+        self.limits.update(round(self.plant.t, 9), self.q[7:])
         return self.plant.fall_reason()
 
     def _row(self, t: float, signal: float, ref: Reference, res: TickResult) -> list[Any]:
@@ -131,6 +135,9 @@ class _Run:
         out.tick_s = np.array(self.ticks)
         out.qp_status = self.qp_status
         out.contact = self.plant.settings()
+        out.joint_limits = self.limits.report()
+        if warning := self.limits.warning():
+            log.warning("%s/%s: %s", self.scenario.name, out.variant, warning)
 
 
 def simulate(

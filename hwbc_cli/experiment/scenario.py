@@ -25,6 +25,13 @@ Schema (keys marked * are required; every other key is optional; unknown keys ar
                                                     # stiffness > 0, damping (D_*, B_*) >= 0, all <= 1e6
       contact: {f_min: 50, mu: 0.4, Q_diag: [6 numbers]}  # f_min >= 0, mu > 0 (on every contact; default: the
                                                           # robot's per contact), Q_diag > 0
+    claims:                         # what the paper says, checked by `hwbc compare` (results/claims.py)
+      - text*: "CoM-over-Int best in CoM position error"   # the paper's words
+        quantity*: com_pos_err      # one of `evaluate`
+        statistic*: rms             # peak | rms | steady_state
+        subject*: [com_over_int]    # ratio = max(stat of subject) / min(stat of others); variants listed above
+        others*: [hro, int_over_com]
+        bounds*: [0, 1.0]           # holds if low <= ratio <= high (0 <= low <= high)
     plant:                          # params.PlantParams: MuJoCo-only, unknown to the controller
       joint_damping: 0.0            # N·m·s/rad >= 0 on every actuated joint
       joint_friction: 0.0           # N·m >= 0 (MuJoCo frictionloss)
@@ -75,6 +82,8 @@ MAX_GAIN = 1.0e6  # a gain (or soft-constraint weight base) above this is a typo
 DEFAULT_SETTLE_TIME = 2.0
 DEFAULT_STEADY_STATE_WINDOW = 1.0
 TRAJECTORY_KINDS = ("constant", "step", "ramped_sine")
+STATISTICS = ("peak", "rms", "steady_state")
+_CLAIM_KEYS = ("text", "quantity", "statistic", "subject", "others", "bounds")
 _TOP_KEYS = (
     "name",
     "paper",
@@ -89,6 +98,7 @@ _TOP_KEYS = (
     "loads",
     "controller",
     "plant",
+    "claims",
 )
 _CHOICES = {"com_damping_z": COM_DAMPING_Z, "qp_backend": QP_BACKENDS, "friction": FRICTION_MODELS}
 _SINE_TIMING = ("frequency", "ramp_up", "hold", "ramp_down")
@@ -139,6 +149,24 @@ Load = StaticLoad  # the scenario's `loads` entries
 
 
 @dataclass(frozen=True)
+class Claim:
+    """One of the paper's claims about a scenario, as a ratio between variants:
+    ratio = max(statistic of `subject`) / min(statistic of `others`); it holds if low <= ratio <= high."""
+
+    text: str  # the paper's words
+    quantity: str
+    statistic: str  # peak | rms | steady_state
+    subject: tuple[str, ...]
+    others: tuple[str, ...]
+    low: float
+    high: float
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"text": self.text, "quantity": self.quantity, "statistic": self.statistic,
+                "subject": list(self.subject), "others": list(self.others), "bounds": [self.low, self.high]}  # fmt: skip
+
+
+@dataclass(frozen=True)
 class Scenario:
     path: Path
     name: str
@@ -155,6 +183,7 @@ class Scenario:
     params: ControllerParams = field(default_factory=ControllerParams)
     plant: PlantParams = field(default_factory=PlantParams)
     robot_digest: str = ""  # RobotSpec.digest of the robot files it was resolved against
+    claims: tuple[Claim, ...] = ()
 
     @property
     def disturbances(self) -> tuple[StaticLoad, ...]:
@@ -180,6 +209,7 @@ class Scenario:
             "loads": [{"frame": ld.target, "mass": ld.mass, "onset": ld.onset} for ld in self.loads],
             "controller": _plain(asdict(self.params)),
             "plant": asdict(self.plant),
+            "claims": [c.to_dict() for c in self.claims],
         }
 
 
@@ -259,6 +289,8 @@ class _Reader(NodeReader):
                 "steady_state_window",
                 f"{window:g} s is longer than the duration {duration:g} s",
             )
+        variants = self.names(top["variants"], "variants", VARIANTS) if "variants" in top else VARIANTS
+        evaluate = self.names(top["evaluate"], "evaluate", tuple(QUANTITIES))
         frames = ("com", *hands)
         refs = {f: Reference() for f in frames}
         if "references" in top:
@@ -279,14 +311,14 @@ class _Reader(NodeReader):
             paper=self.string(top["paper"], "paper") if "paper" in top else "",
             description=self.string(top["description"], "description") if "description" in top else "",
             robot=spec.name,
-            variants=self.names(top["variants"], "variants", VARIANTS) if "variants" in top else VARIANTS,
+            variants=variants,
             settle_time=(
                 self.number(top["settle_time"], "settle_time", 0.0)
                 if "settle_time" in top
                 else DEFAULT_SETTLE_TIME
             ),
             duration=duration,
-            evaluate=self.names(top["evaluate"], "evaluate", tuple(QUANTITIES)),
+            evaluate=evaluate,
             steady_state_window=window,
             references=refs,
             loads=self.loads(top["loads"], spec, duration) if "loads" in top else (),
@@ -295,6 +327,7 @@ class _Reader(NodeReader):
             if "plant" in top
             else PlantParams(),
             robot_digest=spec.digest,
+            claims=self.claims(top["claims"], evaluate) if "claims" in top else (),
         )
 
     def robot_spec(self, node: Node) -> RobotSpec:
@@ -351,6 +384,30 @@ class _Reader(NodeReader):
                     target=self.load_target(entry["frame"], join(p, "frame"), spec),
                     mass=self.number(entry["mass"], join(p, "mass"), 0.0, strict=True),
                     onset=onset,
+                )
+            )
+        return tuple(out)
+
+    def claims(self, node: Node, evaluate: tuple[str, ...]) -> tuple[Claim, ...]:
+        """A claim may name variants the file does not run (then `hwbc compare` says `not run`)."""
+        out = []
+        for i, item in enumerate(
+            self.sequence(node, "claims", f"mappings with keys {', '.join(_CLAIM_KEYS)}")
+        ):
+            p = join("claims", i)
+            e = self.mapping(item, p, _CLAIM_KEYS, _CLAIM_KEYS)
+            low, high = self.vector(e["bounds"], join(p, "bounds"), 2, 0.0)
+            if low > high:
+                self.fail(e["bounds"], join(p, "bounds"), f"low {low:g} is above high {high:g}")
+            out.append(
+                Claim(
+                    text=self.string(e["text"], join(p, "text")),
+                    quantity=self.string(e["quantity"], join(p, "quantity"), evaluate),
+                    statistic=self.string(e["statistic"], join(p, "statistic"), STATISTICS),
+                    subject=self.names(e["subject"], join(p, "subject"), VARIANTS),
+                    others=self.names(e["others"], join(p, "others"), VARIANTS),
+                    low=low,
+                    high=high,
                 )
             )
         return tuple(out)

@@ -39,6 +39,7 @@ class Robot:
     frame_support: np.ndarray  # (len(frame_ids), nv) bool: the velocities that move each frame
     site_ids: dict[str, int]  # MuJoCo site ids, same keys as frame_ids
     tau_max: np.ndarray  # (n,)
+    q_range: np.ndarray  # (n, 2) joint position limits [rad] of the MJCF (±inf where a joint is unlimited)
     q_stand: np.ndarray  # pinocchio q: standing posture, contact frames (soles) on z = 0
     mass: float
 
@@ -82,6 +83,7 @@ def load_robot(name: str, root: Path | None = None) -> Robot:
         frame_support=_support(model, list(frame_ids.values())),
         site_ids=site_ids,
         tau_max=_torque_limits(spec, state_map.joint_names),
+        q_range=_joint_ranges(mj_model, state_map.joint_names),
         q_stand=q,
         mass=float(pin.computeTotalMass(model)),
     )
@@ -122,6 +124,15 @@ def _torque_limits(spec: RobotSpec, names: tuple[str, ...]) -> np.ndarray:
             f"{spec.where('torque_limits')}: one limit per actuated joint; missing {missing}, unknown {unknown}"
         )
     return np.array([limits[j] for j in names])
+
+
+def _joint_ranges(mj_model: mujoco.MjModel, names: tuple[str, ...]) -> np.ndarray:
+    out = np.full((len(names), 2), [-np.inf, np.inf])
+    for k, name in enumerate(names):
+        jid = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_JOINT, name)
+        if mj_model.jnt_limited[jid]:
+            out[k] = mj_model.jnt_range[jid]
+    return out
 
 
 def _standing(

@@ -15,6 +15,8 @@ import pandas as pd
 from hwbc_cli.experiment.quantities import QUANTITIES
 
 SUMMARY_COLUMNS = ("scenario", "variant", "quantity", "unit", "peak", "rms", "steady_state")
+# summary.csv: the statistics, then the run's status and the joints that touched a limit ("+"-joined)
+RUN_COLUMNS = ("status", "joint_limits")
 _TIME_TOL = 1e-9  # s, so a sample exactly at t_end - window is inside the window despite round-off
 
 

@@ -46,6 +46,7 @@ class RunRecord:
     status: str  # ok | fell | interrupted | error
     reason: str
     folder: Path
+    joint_limits: tuple[str, ...] = ()  # joints that came within the margin of a stop
 
 
 def scenario_hash(scenario: Scenario) -> str:
@@ -109,7 +110,8 @@ class ResultsStore:
                 folder / "timeseries.csv", out.timeseries.to_csv(index=False, float_format=FLOAT_FORMAT)
             )
         write_atomic(folder / "run.json", json.dumps(run_info(out), indent=2) + "\n")
-        return RunRecord(out.scenario.name, out.variant, out.status, out.reason, folder)
+        touched = tuple(out.joint_limits.get("touched", {}))
+        return RunRecord(out.scenario.name, out.variant, out.status, out.reason, folder, touched)
 
     def finish(self, scenario: Scenario) -> pd.DataFrame:
         """Rebuild DIR/<scenario>/summary.csv and the figure from the variant folders of this exact
@@ -124,9 +126,10 @@ class ResultsStore:
         for variant, info in included.items():
             df = pd.read_csv(folder / variant / "timeseries.csv")
             series[variant] = (df, info)
-            frames.append(
-                summarize(df, scenario.name, variant, scenario.evaluate, scenario.steady_state_window)
-            )
+            stats = summarize(df, scenario.name, variant, scenario.evaluate, scenario.steady_state_window)
+            stats["status"] = info.get("status", "?")
+            stats["joint_limits"] = "+".join(info.get("joint_limits", {}).get("touched", {}))
+            frames.append(stats)
         summary = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
         if frames:
             write_atomic(folder / "summary.csv", summary.to_csv(index=False, float_format=FLOAT_FORMAT))
@@ -183,7 +186,8 @@ def run_info(out: Outcome) -> dict[str, Any]:
         "wall_time_s": round(out.wall_time_s, 3),
         "started": time.strftime("%Y-%m-%dT%H:%M:%S%z", time.localtime(out.started)),
         "ticks": int(len(tick_us)),
-        "qp_status_ticks": out.qp_status,  # ticks per QP status; `failed` ticks held the previous torque
+        "qp_status_ticks": out.qp_status,
+        "joint_limits": out.joint_limits,  # joints within a margin of their stops: when, how long  # ticks per QP status; `failed` ticks held the previous torque
         "tick_us": {
             k: float(f(tick_us))
             for k, f in (("median", np.median), ("p99", lambda x: np.percentile(x, 99)), ("max", np.max))

@@ -70,7 +70,12 @@ def test_run_writes_exactly_the_contract_files_and_compare_reads_them(tmp_path):
     assert ts.loc[ts["t"] < 1.0, "reference"].abs().max() == 0.0
     summary = pd.read_csv(out / "com_step/summary.csv")
     assert list(summary["quantity"]) == ["hand_r_pos_err", "hand_r_rot_err"]
-    assert list(summary.columns) == ["scenario", "variant", "quantity", "unit", "peak", "rms", "steady_state"]
+    assert list(summary.columns) == [
+        "scenario", "variant", "quantity", "unit", "peak", "rms", "steady_state", "status", "joint_limits",
+    ]  # fmt: skip
+    assert list(summary["status"]) == ["ok", "ok"] and summary["joint_limits"].isna().all()  # none touched
+    assert info["joint_limits"]["touched"] == {} and info["joint_limits"]["margin_rad"] == 0.02
+    assert 0.0 < info["joint_limits"]["closest_rad"]["r_knee_y"] < 1.1  # knee at 1.0 rad, stop at -0.1
     after = ts[ts["t"] >= 0]["hand_r_pos_err"]
     assert summary.loc[0, "peak"] == pytest.approx(after.abs().max(), rel=1e-6)
     cmp = hwbc("compare", str(out), "--format", "md")
