@@ -10,10 +10,21 @@ pytestmark = pytest.mark.slow
 
 
 @pytest.fixture(scope="module")
-def sens(tmp_path_factory):
-    records, summary = run_folder(ROOT / "tests" / "scenarios", tmp_path_factory.mktemp("sens"))
+def sens_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sens")
+    records, summary = run_folder(ROOT / "tests" / "scenarios", out)
     assert [(r.scenario, r.variant, r.status) for r in records if r.status != "ok"] == []
-    return summary
+    return out, summary
+
+
+@pytest.fixture(scope="module")
+def sens(sens_run):
+    return sens_run[1]
+
+
+@pytest.fixture(scope="module")
+def sens_folder(sens_run):
+    return sens_run[0]
 
 
 def ratio(s, scenario, quantity, stat, subject, others):
@@ -66,3 +77,18 @@ def test_asymmetric_lighter_load_only_com_over_int_keeps_an_error(sens):
         < 5e-3
     )  # 7.0e-4
     assert value(sens, "hand_loads_asym", "com_over_int", "com_pos_err", "steady_state") > 5e-3  # 0.0142 m
+
+
+def test_the_variations_carry_the_papers_claims_and_compare_judges_them(sens_folder):
+    """Each variation carries its original's claims (claims are data): `hwbc compare` judges them
+    like the paper scenarios'. All hold except Fig. 6's equal CoM orientation, which does not hold
+    on the original either (README, "Deviations from the paper")."""
+    from hwbc_cli.results.compare import compare
+
+    _, _, verdicts = compare(sens_folder)
+    labels = {(vd.scenario, vd.claim.text): vd.label for vd in verdicts}
+    assert len(labels) == 9
+    not_held = [k for k, label in labels.items() if label != "held"]
+    assert not_held == [("hand_trajectory_slow", "CoM-frame orientation error about equal for all three")], (
+        labels
+    )

@@ -10,3 +10,13 @@ loads:
   - {frame: hand_r, mass: 3.0, onset: 1.0}
 plant:
   joint_damping: 2.0
+# The paper's claims about the original experiment, judged on this variation the same way (checked by `hwbc compare`): ratio = max(statistic of subject)
+# / min(statistic of others), held if bounds[0] <= ratio <= bounds[1]. "significantly smaller" = at most
+# half, "better" < 1, "comparable" within 2, "about equal" within 1.5 either way, "negligible" <= 1/5.
+claims:
+  - text: "HRO and Int-over-CoM: steady-state CoM error negligible compared to CoM-over-Int"
+    quantity: com_pos_err
+    statistic: steady_state
+    subject: [hro, int_over_com]
+    others: [com_over_int]
+    bounds: [0, 0.2]
