@@ -39,11 +39,12 @@ references:
       ramp_down: 5.0
       phase_deg: 180.0
 # The paper ran this one on the real TORO, whose joints have friction (the paper names it as the dominant
-# coupling, Sec. III). The simulated plant gets viscous joint damping, which the controller does not know.
-# Without it the frictionless plant resonates with the 0.6 Hz hand motion and Int-over-CoM and HRO fall
-# (README, "Deviations from the paper"). Set joint_damping: 0 to see that.
+# coupling, Sec. III). The simulated plant models it, unknown to the controller: 5 N·m of Coulomb friction
+# (MuJoCo frictionloss) and 2 N·m·s/rad of viscous damping on every joint (README, "Deviations from the
+# paper", for the numbers). The controller does not need it: with `plant: {}` every variant stands too.
 plant:
   joint_damping: 2.0
+  joint_friction: 5.0
 # The paper's claims about this experiment (checked by `hwbc compare`): ratio = max(statistic of subject)
 # / min(statistic of others), held if bounds[0] <= ratio <= bounds[1]. "significantly smaller" = at most
 # half, "better" < 1, "comparable" within 2, "about equal" within 1.5 either way, "negligible" <= 1/5.

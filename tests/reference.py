@@ -56,6 +56,26 @@ def null_projector_joint(J_theta: np.ndarray) -> np.ndarray:
     return np.eye(n) - J_theta.T @ np.linalg.solve(J_theta @ J_theta.T, J_theta)
 
 
+def regularized_projector(J_aug: np.ndarray, M_t_inv: np.ndarray, rows: np.ndarray, lam: float) -> np.ndarray:
+    """Explicit N_reg = I − J_augᵀ (J_aug M̃⁻¹ J_augᵀ + E)⁻¹ J_aug M̃⁻¹, E = λ · diag(J_aug M̃⁻¹ J_augᵀ)
+    on `rows` (the interaction task's) and 0 elsewhere: the projector of the posture damping
+    (ControllerParams.posture_damping_reg; λ = 0 is `projector`)."""
+    JMi = J_aug @ M_t_inv
+    S = JMi @ J_aug.T
+    E = np.zeros(len(S))
+    E[rows] = lam * np.diag(S)[rows]
+    return np.eye(M_t_inv.shape[0]) - J_aug.T @ np.linalg.inv(S + np.diag(E)) @ JMi
+
+
+def regularized_null_projector_joint(J_theta: np.ndarray, rows: np.ndarray, lam: float) -> np.ndarray:
+    """HRO's N_null,reg = I − J_θᵀ (J_θ J_θᵀ + E)⁻¹ J_θ, E = λ · diag(J_θ J_θᵀ) on `rows` (the
+    interaction task's): the joint-space projector of the posture damping (λ = 0: N_null)."""
+    S = J_theta @ J_theta.T
+    E = np.zeros(len(S))
+    E[rows] = lam * np.diag(S)[rows]
+    return np.eye(J_theta.shape[1]) - J_theta.T @ np.linalg.inv(S + np.diag(E)) @ J_theta
+
+
 # -- tasks (DESIGN.md §6) ----------------------------------------------------------------------------
 
 

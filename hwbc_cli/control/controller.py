@@ -87,9 +87,10 @@ class Controller:
         finite_state = math.isfinite(q.sum()) and math.isfinite(v.sum())
         d = dynamics.compute(self.robot, self.data, q, v, timing)
         t1 = time.perf_counter()
-        F_int, F_c, tau_pose = self.tasks.wrenches(d, ref, q, v)
+        F_int, F_c, tau_stiff, tau_damp = self.tasks.wrenches(d, ref, q, v)
         t2 = time.perf_counter()
-        sol, tau_after, t3 = self._distribute(d, {"int": F_int, "com": F_c, "pose": tau_pose}, finite_state)
+        F = {"int": F_int, "com": F_c, "pose": tau_stiff, "pose_damping": tau_damp}
+        sol, tau_after, t3 = self._distribute(d, F, finite_state)
         t4 = time.perf_counter()
         tau, F_bal, status, relaxed = self._output(sol, tau_after)
         t5 = time.perf_counter()
@@ -108,7 +109,9 @@ class Controller:
         tau_after: np.ndarray | None = None
         t3 = time.perf_counter()
         try:
-            r, tau_after = task_columns(self.variant, d, nF, F)
+            # r["pose"] is the whole projected posture torque (stiffness and damping part): the
+            # relaxed stage scales it as one task.
+            r, tau_after = task_columns(self.variant, d, nF, F, self.params.posture_damping_reg)
             # J_balᵀ diag(R_1, R_1, ...) (DESIGN.md §4): contact wrenches given in the contact frames
             G = kernels.wrench_map(d.J_t_stack[:nF], d.R_stack[: len(self.contacts)])
             t3 = time.perf_counter()

@@ -19,12 +19,16 @@ from hwbc_cli.control.variants import Variant
 
 
 def task_columns(
-    variant: Variant, d: ComDynamics, n_bal: int, F: dict[str, np.ndarray]
+    variant: Variant, d: ComDynamics, n_bal: int, F: dict[str, np.ndarray], damping_reg: float = 0.0
 ) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """The known columns of Ξ F (eq. 10) and the torque added after the QP (eq. 21).
 
     d: the configuration's dynamics; its frames are the balancing frames (the first n_bal rows of
-    d.J_t_stack), then the interaction frames. F: the task wrenches keyed "int", "com", "pose".
+    d.J_t_stack), then the interaction frames. F: the task wrenches keyed "int", "com", "pose", and
+    optionally "pose_damping": the posture torque is F["pose"] + F["pose_damping"], of which
+    F["pose"] (the controller's stiffness part K_pose (θ − θ^d)) goes through the paper's exact
+    projector and F["pose_damping"] (D_pose θ̇) through the projector regularized in the
+    interaction rows by damping_reg = λ (ControllerParams.posture_damping_reg; 0: exact too).
     Returns r = {k: N_k J_kᵀ F_k} (each (6+n,)) and tau_after (n,): zero for the hierarchical
     variants; −N_null τ_pose for HRO (the sign makes the posture a spring toward θ^d, see the
     README's deviations: the paper prints +). N_null = I − J_θ⁺ J_θ, the orthogonal projector onto
@@ -37,12 +41,25 @@ def task_columns(
     back-substituting with Lᵀ gives Λ_i (J_aug,i M̃⁻¹ w_i) padded with zeros. The products are
     formed in pinocchio's coordinates, K M⁻¹ Kᵀ = J̃ M̃⁻¹ J̃ᵀ, so M̃⁻¹ is never formed
     (kernels.hierarchy_columns).
+
+    The damping part (λ > 0): r["pose"] = N_4 J_poseᵀ F["pose"] + N_4,reg J_poseᵀ F["pose_damping"],
+    N_4,reg = I − J_allᵀ (J_all M̃⁻¹ J_allᵀ + E)⁻¹ J_all M̃⁻¹ with E = λ · diag(J_all M̃⁻¹ J_allᵀ) on
+    the interaction rows and 0 on the balancing and CoM rows (one more Cholesky factor, of E + L Lᵀ).
+    It is exact with respect to those rows and lets the posture damping act, weakened, along the
+    interaction task's range, where the exact N_4 removes it: the arms' weak directions (σ_min of the
+    arm Jacobian ~0.05-0.15) get almost no damping from the hand task (∝ σ_min²) and, on a
+    frictionless plant, resonate (ControllerParams.posture_damping_reg). For HRO, likewise:
+    tau_after = −N_null F["pose"] − N_null,reg F["pose_damping"], N_null,reg = I − J_θᵀ (J_θ J_θᵀ + E)⁻¹ J_θ.
+    Both regularized projections are dissipative: θ̇ᵀ N_null,reg θ̇ ≥ 0, and uᵀ M̃⁻¹ N_4,reg u ≥ 0
+    (E ≥ 0 makes the subtracted term smaller than the exact projector's); tests/control/test_hierarchy.py.
     """
     n = d.T.shape[0] - 6
     n_int = len(F["int"])
+    lam = float(damping_reg)
+    tau_damp = F["pose_damping"] if "pose_damping" in F else np.zeros(n)
     if not variant.projected:
         J_t = d.J_t_stack[: n_bal + n_int]
-        tau_after, ok = kernels.null_space_torque(J_t, F["pose"])
+        tau_after, ok = kernels.null_space_torque(J_t, F["pose"], tau_damp, n_bal, n_bal + n_int, lam)
         if not ok:
             raise np.linalg.LinAlgError("J_θ J_θᵀ is not positive definite (HRO null space)")
         w_com = np.zeros(6 + n)
@@ -52,7 +69,10 @@ def task_columns(
     k2, k3 = variant.order
     K_all = np.concatenate([d.J_stack[:n_bal], K[k2], K[k3]])
     m_1, m_2 = n_bal, n_bal + len(K[k2])  # rows of J_aug on levels 2 and 3
-    R, ok = kernels.hierarchy_columns(K_all, m_1, m_2, d.M_inv, d.T_inv, F[k2], F[k3], F["pose"])
+    reg = (m_1, m_2) if k2 == "int" else (m_2, len(K_all))  # the interaction rows
+    R, ok = kernels.hierarchy_columns(
+        K_all, m_1, m_2, d.M_inv, d.T_inv, F[k2], F[k3], F["pose"], tau_damp, *reg, lam
+    )
     if not ok:
         raise np.linalg.LinAlgError("J_aug M̃⁻¹ J_augᵀ is not positive definite")
     return {k2: R[:, 0], k3: R[:, 1], "pose": R[:, 2]}, np.zeros(n)

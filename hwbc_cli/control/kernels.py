@@ -159,16 +159,17 @@ def cartesian_wrench(p, R, twist, p_d, R_d, gains, out):
 
 
 @kernel
-def _cholesky_lower(S):
-    """L with S = L Lᵀ, or an empty array if S is not (numerically) positive definite."""
+def _cholesky_columns(S, L, j0):
+    """Columns j0, j0+1, … of the lower Cholesky factor of S written into L, whose columns before j0
+    are given (they depend only on S's first j0 columns). False if S is not (numerically) positive
+    definite."""
     m = S.shape[0]
-    L = np.zeros((m, m))
-    for j in range(m):
+    for j in range(j0, m):
         d = S[j, j]
         for k in range(j):
             d -= L[j, k] * L[j, k]
         if not d > 0.0:  # also catches NaN
-            return np.empty((0, 0))
+            return False
         L[j, j] = math.sqrt(d)
         inv = 1.0 / L[j, j]
         for i in range(j + 1, m):
@@ -176,6 +177,15 @@ def _cholesky_lower(S):
             for k in range(j):
                 s -= L[i, k] * L[j, k]
             L[i, j] = s * inv
+    return True
+
+
+@kernel
+def _cholesky_lower(S):
+    """L with S = L Lᵀ, or an empty array if S is not (numerically) positive definite."""
+    L = np.zeros(S.shape)
+    if not _cholesky_columns(S, L, 0):
+        return np.empty((0, 0))
     return L
 
 
@@ -201,7 +211,21 @@ def _solve_cholesky_rows(L, Bt, levels):
 
 
 @kernel
-def hierarchy_columns(K, m_1, m_2, M_inv, T_inv, F_2, F_3, tau_pose):
+def _cholesky_regularized(S, L, reg_lo, reg_hi, lam):
+    """The Cholesky factor of S with its diagonal entries reg_lo..reg_hi−1 multiplied by 1 + lam
+    (the regularized projector of the posture damping, hierarchy.task_columns), from S's factor L:
+    the columns before reg_lo are L's. Empty if not positive definite."""
+    S_reg = S.copy()
+    for i in range(reg_lo, reg_hi):
+        S_reg[i, i] *= 1.0 + lam
+    L_reg = L.copy()
+    if not _cholesky_columns(S_reg, L_reg, reg_lo):
+        return np.empty((0, 0))
+    return L_reg
+
+
+@kernel
+def hierarchy_columns(K, m_1, m_2, M_inv, T_inv, F_2, F_3, tau_pose, tau_damp, reg_lo, reg_hi, lam):
     """N_k J̃_kᵀ F_k (nv, 3) for the tasks on levels 2 and 3 and the posture, from the task rows in
     pinocchio coordinates: K = [J_bal; K_2; K_3] with J̃ = K T⁻¹ (a frame's LWA Jacobian, or T₆ = the
     first six rows of T for the CoM task, since J_c = [I 0] = T₆ T⁻¹). Level 2 starts at row m_1,
@@ -211,34 +235,66 @@ def hierarchy_columns(K, m_1, m_2, M_inv, T_inv, F_2, F_3, tau_pose):
     N w = w − J̃ᵀ Λ J̃ M̃⁻¹ w = T⁻ᵀ (u − Kᵀ Λ K M⁻¹ u) with u = Tᵀ w: u = K_kᵀ F_k for a task column
     and u = (0; τ_pose) for the posture (T is I in its last n rows). M̃⁻¹ is never formed, and one
     Cholesky factor of K M⁻¹ Kᵀ serves every level (see hierarchy.task_columns).
+
+    The posture column is N_4 (0; τ_pose) + N_4,reg (0; τ_damp): N_4,reg has Λ_reg = (K M⁻¹ Kᵀ + E)⁻¹,
+    E = lam · diag(K M⁻¹ Kᵀ) on rows reg_lo..reg_hi−1 and 0 elsewhere (a second Cholesky factor).
+    lam = 0: τ_damp is projected exactly with τ_pose (one factor, the paper's N_4).
     """
     m, nv = K.shape
-    Ut = np.zeros((3, nv))  # the three u as rows
+    Ut = np.zeros((4, nv))  # the four u as rows: level 2, level 3, posture, posture damping
     Ut[0] = K[m_1:m_2].T @ F_2
     Ut[1] = K[m_2:].T @ F_3
     Ut[2, 6:] = tau_pose
+    Ut[3, 6:] = tau_damp
+    if lam == 0.0:  # the paper's projection of the whole posture torque
+        Ut[2, 6:] += tau_damp
+        Ut[3, 6:] = 0.0
     P = K @ M_inv
-    L = _cholesky_lower(P @ K.T)
+    S = P @ K.T
+    L = _cholesky_lower(S)
     if L.shape[0] == 0:
-        return np.ascontiguousarray(Ut.T), False
+        U = np.ascontiguousarray(Ut[:3].T)
+        U[:, 2] += Ut[3]
+        return U, False
     Zt = Ut @ P.T  # rows (K M⁻¹ u)ᵀ
-    _solve_cholesky_rows(L, Zt, np.array([m_1, m_2, m]))
-    V = np.ascontiguousarray(Ut.T) - K.T @ np.ascontiguousarray(Zt.T)  # u − Kᵀ Λ K M⁻¹ u, per level
+    _solve_cholesky_rows(L, Zt[:3], np.array([m_1, m_2, m]))
+    if lam != 0.0:
+        L_reg = _cholesky_regularized(S, L, reg_lo, reg_hi, lam)
+        if L_reg.shape[0] == 0:
+            U = np.ascontiguousarray(Ut[:3].T)
+            U[:, 2] += Ut[3]
+            return U, False
+        _solve_cholesky_rows(L_reg, Zt[3:], np.array([m]))
+    Ut[2] += Ut[3]  # the posture column is linear in u: add the damping part before mapping back
+    Zt[2] += Zt[3]
+    V = np.ascontiguousarray(Ut[:3].T) - K.T @ np.ascontiguousarray(Zt[:3].T)  # u − Kᵀ Λ K M⁻¹ u
     return from_com_coordinates_T(V, T_inv), True
 
 
 @kernel
-def null_space_torque(J_t, tau):
-    """HRO's −N_null τ = J_θᵀ (J_θ J_θᵀ)⁻¹ J_θ τ − τ (eq. 21), J_θ the joint columns of the rows
-    J_t = [J̃_bal; J̃_int] (CoM coordinates). ok is False if J_θ J_θᵀ is not positive definite."""
+def null_space_torque(J_t, tau, tau_damp, reg_lo, reg_hi, lam):
+    """HRO's −N_null τ − N_null,reg τ_damp (eq. 21), N_null = I − J_θᵀ (J_θ J_θᵀ)⁻¹ J_θ with J_θ the
+    joint columns of the rows J_t = [J̃_bal; J̃_int] (CoM coordinates). N_null,reg has J_θ J_θᵀ + E,
+    E = lam · diag(J_θ J_θᵀ) on rows reg_lo..reg_hi−1 and 0 elsewhere (lam = 0: N_null). ok is False
+    if J_θ J_θᵀ is not positive definite."""
     J_theta = np.ascontiguousarray(J_t[:, 6:])
-    L = _cholesky_lower(J_theta @ J_theta.T)
+    S = J_theta @ J_theta.T
+    L = _cholesky_lower(S)
     if L.shape[0] == 0:
-        return -tau, False
+        return -(tau + tau_damp), False
     m = L.shape[0]
+    if lam == 0.0:
+        y = (J_theta @ (tau + tau_damp)).reshape(1, m)
+        _solve_cholesky_rows(L, y, np.array([m]))
+        return J_theta.T @ y[0] - (tau + tau_damp), True
+    L_reg = _cholesky_regularized(S, L, reg_lo, reg_hi, lam)
+    if L_reg.shape[0] == 0:
+        return -(tau + tau_damp), False
     y = (J_theta @ tau).reshape(1, m)
+    y_d = (J_theta @ tau_damp).reshape(1, m)
     _solve_cholesky_rows(L, y, np.array([m]))
-    return J_theta.T @ y[0] - tau, True
+    _solve_cholesky_rows(L_reg, y_d, np.array([m]))
+    return J_theta.T @ (y[0] + y_d[0]) - (tau + tau_damp), True
 
 
 @kernel
@@ -312,9 +368,22 @@ def qp_rows(G, r_sum, g_u, D, z_d, lo_off, hi_off, A_top, lb, ub):
 
 
 @kernel
+def posture_torque_parts(theta, theta_dot, theta_d, K, D):
+    """τ_pose in its stiffness part K_pose (θ − θ^d) and damping part D_pose θ̇, which the hierarchy
+    projects differently (hierarchy.task_columns)."""
+    n = theta.shape[0]
+    stiff, damp = np.empty(n), np.empty(n)
+    for i in range(n):
+        stiff[i] = K * (theta[i] - theta_d[i])
+        damp[i] = D * theta_dot[i]
+    return stiff, damp
+
+
+@kernel
 def posture_torque(theta, theta_dot, theta_d, K, D):
     """τ_pose = K_pose (θ − θ^d) + D_pose θ̇ (a restoring joint torque; applied as −τ_pose)."""
-    return K * (theta - theta_d) + D * theta_dot
+    stiff, damp = posture_torque_parts(theta, theta_dot, theta_d, K, D)
+    return stiff + damp
 
 
 @kernel
@@ -351,7 +420,7 @@ def qp_result(A, lb, ub, lbz, ubz, z, z_d, D, G, r_sum, tol):
 
 
 # The kernels the Python side calls (the others are compiled into them).
-ENTRY_POINTS = (com_coordinates, cartesian_wrench, posture_torque, hierarchy_columns, null_space_torque,
+ENTRY_POINTS = (com_coordinates, cartesian_wrench, posture_torque_parts, hierarchy_columns, null_space_torque,
                 wrench_map, scale_rows, qp_rows, feasible, qp_result)  # fmt: skip
 
 

@@ -5,7 +5,7 @@ Wrenches are (force; moment) in W axes. The rotational compliance is potential-b
 unit quaternion (η, ε) of R_dᵀ R (η ≥ 0): V = 2 εᵀ L ε, whose gradient moment in the body frame
 is m_b = 2 (η I − [ε]×) L ε, so L (and the damping B) are expressed in the frame's own axes;
 for small errors m_b ≈ L φ with φ = log₃(R_dᵀ R). The arithmetic is kernels.cartesian_wrench and
-kernels.posture_torque; tests/reference.py holds them as plain numpy for the tests.
+kernels.posture_torque_parts; tests/reference.py holds them as plain numpy for the tests.
 """
 
 from __future__ import annotations
@@ -36,7 +36,9 @@ def gain_rows(K: ArrayLike, D: ArrayLike, L: ArrayLike, B: ArrayLike) -> np.ndar
 
 
 class Tasks:
-    """F_int (the interaction frames stacked), F_c and τ_pose of one tick.
+    """F_int (the interaction frames stacked), F_c and τ_pose of one tick, τ_pose in two parts:
+    the stiffness part K_pose (θ − θ^d) and the damping part D_pose θ̇ (τ_pose is their sum). The
+    hierarchy projects them differently (ControllerParams.posture_damping_reg, hierarchy.py).
 
     The interaction frames are the rows of the ComDynamics stacks after the first n_bal frames,
     in the order of `hands` (roles)."""
@@ -50,7 +52,8 @@ class Tasks:
 
     def wrenches(
         self, d: ComDynamics, ref: Reference, q: np.ndarray, v: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(F_int, F_c, τ_pose,K, τ_pose,D): τ_pose,K = K_pose (θ − θ^d), τ_pose,D = D_pose θ̇."""
         F_int = np.empty(6 * len(self.hands))
         H, tw = d.H, d.twists
         for i, role in enumerate(self.hands):
@@ -62,5 +65,5 @@ class Tasks:
             )  # fmt: skip
         F_c = np.empty(6)
         kernels.cartesian_wrench(d.x_c, d.R_c, d.xi[:6], ref.x_c, ref.R_c, self.com_gains, F_c)
-        tau_pose = kernels.posture_torque(q[7:], v[6:], ref.theta, *self.pose_gains)
-        return F_int, F_c, tau_pose
+        tau_stiff, tau_damp = kernels.posture_torque_parts(q[7:], v[6:], ref.theta, *self.pose_gains)
+        return F_int, F_c, tau_stiff, tau_damp

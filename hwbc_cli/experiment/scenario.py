@@ -21,6 +21,7 @@ Schema (keys marked * are required; every other key is optional; unknown keys ar
       friction: pyramid             # params.FRICTION_MODELS
       soft_order: [pose, int, com]  # a permutation of params.SOFT_TASKS
       soft_weight_base: 1.0e4       # > 0, <= 1e6 (the weights are its powers)
+      posture_damping_reg: 0.1      # 0 .. 10; 0 = the paper's exact projection of the posture damping
       gains: {K_c: [1500, 1500, 3000], K_pose: 10}  # fields of params.Gains, 3-lists or scalars as there;
                                                     # stiffness > 0, damping (D_*, B_*) >= 0, all <= 1e6
       contact: {f_min: 50, mu: 0.4, Q_diag: [6 numbers]}  # f_min >= 0, mu > 0 (on every contact; default: the
@@ -32,9 +33,15 @@ Schema (keys marked * are required; every other key is optional; unknown keys ar
         subject*: [com_over_int]    # ratio = max(stat of subject) / min(stat of others); variants listed above
         others*: [hro, int_over_com]
         bounds*: [0, 1.0]           # holds if low <= ratio <= high (0 <= low <= high)
-    plant:                          # params.PlantParams: MuJoCo-only, unknown to the controller
-      joint_damping: 0.0            # N·m·s/rad >= 0 on every actuated joint
-      joint_friction: 0.0           # N·m >= 0 (MuJoCo frictionloss)
+    plant:                          # plant/params.PlantParams: MuJoCo-only, unknown to the controller; all off by default
+      joint_damping: 0.0            # N·m·s/rad >= 0 on every actuated joint (viscous)
+      joint_friction: 0.0           # N·m >= 0 (Coulomb: MuJoCo frictionloss)
+      joint_armature: 0.0           # kg·m² >= 0 added on every actuated joint
+      model_error: {seed: 0, mass: 0.05, com: 0.005, inertia: 0.05, bodies: {torso: 1.1}}
+                                    # relative std, m, relative std (per body, seeded); bodies: name -> factor > 0
+      torque: {lag: 0.002, delay: 1, noise: 0.1, seed: 0}   # s, control periods, N·m std
+      sensing: {q_noise: 1.0e-4, v_noise: 1.0e-3, q_quantum: 0, v_quantum: 0, base_noise: 1.0e-3, delay: 1, seed: 0}
+                                    # rad, rad/s, rad, rad/s, rad (std per axis), control periods
 
 TRAJ, an offset from the pose captured at t = 0 (trajectories.py turns it into a function of time)::
 
@@ -55,7 +62,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Iterable
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -74,7 +81,7 @@ from hwbc_cli.errors import ModelError, ScenarioError
 from hwbc_cli.experiment.quantities import QUANTITIES
 from hwbc_cli.model.spec import RobotSpec, load_spec, robots_dir
 from hwbc_cli.plant.disturbances import StaticLoad
-from hwbc_cli.plant.params import PlantParams
+from hwbc_cli.plant.params import ModelMismatch, PlantParams, Sensing, TorqueInterface
 from hwbc_cli.yamlnodes import NodeReader, compose_file, join, show
 
 MAX_BYTES = 1_000_000
@@ -208,7 +215,7 @@ class Scenario:
             },
             "loads": [{"frame": ld.target, "mass": ld.mass, "onset": ld.onset} for ld in self.loads],
             "controller": _plain(asdict(self.params)),
-            "plant": asdict(self.plant),
+            "plant": _plain(asdict(self.plant)),
             "claims": [c.to_dict() for c in self.claims],
         }
 
@@ -323,9 +330,7 @@ class _Reader(NodeReader):
             references=refs,
             loads=self.loads(top["loads"], spec, duration) if "loads" in top else (),
             params=self.controller(top.get("controller"), spec),
-            plant=self.overrides(top["plant"], "plant", PlantParams(), lambda f: False)
-            if "plant" in top
-            else PlantParams(),
+            plant=self.plant(top["plant"], spec) if "plant" in top else PlantParams(),
             robot_digest=spec.digest,
             claims=self.claims(top["claims"], evaluate) if "claims" in top else (),
         )
@@ -412,6 +417,47 @@ class _Reader(NodeReader):
             )
         return tuple(out)
 
+    def plant(self, node: Node, spec: RobotSpec) -> PlantParams:
+        sections: dict[str, Any] = {
+            "model_error": ModelMismatch(),
+            "torque": TorqueInterface(),
+            "sensing": Sensing(),
+        }
+        base = PlantParams()
+        keys = [f.name for f in fields(base)]
+        changes: dict[str, Any] = {}
+        for key, v in self.mapping(node, "plant", keys).items():
+            p = join("plant", key)
+            if key not in sections:
+                changes[key] = self.number(v, p, 0.0)
+                continue
+            sub = self.mapping(v, p, [f.name for f in fields(sections[key])])
+            values: dict[str, Any] = {}
+            for k, x in sub.items():
+                if k in ("seed", "delay"):
+                    values[k] = self.integer(x, join(p, k))
+                elif k == "bodies":
+                    values[k] = self.body_factors(x, join(p, k), spec)
+                else:
+                    values[k] = self.number(x, join(p, k), 0.0, high=1.0 if key == "model_error" else None)
+            changes[key] = replace(sections[key], **values)
+        return replace(base, **changes)
+
+    def integer(self, node: Node, path: str) -> int:
+        value = self.number(node, path, 0.0)
+        if value != int(value) or value > 1_000_000:
+            self.fail(node, path, f"{value:g} must be a whole number from 0 to 1000000")
+        return int(value)
+
+    def body_factors(self, node: Node, path: str, spec: RobotSpec) -> dict[str, float]:
+        bodies = spec.mjcf_names["body"]
+        if not isinstance(node, MappingNode):
+            self.fail(node, path, "expected a mapping body name: factor")
+        return {
+            name: self.number(x, join(path, name), 0.0, strict=True, high=10.0)
+            for name, x in self.mapping(node, path, bodies, what="body of robot " + spec.name).items()
+        }
+
     def load_target(self, node: Node, path: str, spec: RobotSpec) -> str:
         """A role or contact name of the robot, or a site or body of its robot file."""
         target = self.string(node, path)
@@ -429,7 +475,7 @@ class _Reader(NodeReader):
         defaults = for_robot(spec)
         if node is None:
             return defaults
-        keys = (*_CHOICES, "soft_order", "soft_weight_base", "gains", "contact")
+        keys = (*_CHOICES, "soft_order", "soft_weight_base", "posture_damping_reg", "gains", "contact")
         entries = self.mapping(node, "controller", keys)
         changes: dict[str, Any] = {}
         for key, v in entries.items():
@@ -442,6 +488,8 @@ class _Reader(NodeReader):
                     self.fail(v, p, f"must list each of {', '.join(SOFT_TASKS)} exactly once")
             elif key == "soft_weight_base":
                 changes[key] = self.number(v, p, 0.0, strict=True, high=MAX_GAIN)
+            elif key == "posture_damping_reg":
+                changes[key] = self.number(v, p, 0.0, high=10.0)
             elif key == "gains":  # damping (D_*, B_*) may be zero, stiffness must be positive
                 strict = lambda f: not f.startswith(("D_", "B_"))  # noqa: E731
                 changes[key] = self.overrides(v, p, defaults.gains, strict, high=MAX_GAIN)

@@ -19,6 +19,7 @@ from hwbc_cli.model.contacts import ContactSet
 from hwbc_cli.model.robot import Robot
 from hwbc_cli.plant.disturbances import Disturbance
 from hwbc_cli.plant.falls import FallCheck, FallLimits
+from hwbc_cli.plant.interface import Sensor, TorqueChannel, apply_model_error
 from hwbc_cli.plant.params import PlantParams
 
 
@@ -40,8 +41,12 @@ class Plant:
         self.robot = robot
         self.model = copy.deepcopy(robot.mj_model)  # plant-only changes stay out of the robot
         plant = plant or PlantParams()
-        self.model.dof_damping[robot.state_map.dof_idx] = plant.joint_damping
-        self.model.dof_frictionloss[robot.state_map.dof_idx] = plant.joint_friction
+        self.params = plant
+        dofs = robot.state_map.dof_idx
+        self.model.dof_damping[dofs] = plant.joint_damping
+        self.model.dof_frictionloss[dofs] = plant.joint_friction
+        self.model.dof_armature[dofs] += plant.joint_armature
+        apply_model_error(self.model, plant.model_error)
         self.data = mujoco.MjData(self.model)
         self.disturbances = tuple(disturbances)
         self._apply = [d.bind(self.model, robot.site_ids) for d in self.disturbances]
@@ -55,6 +60,8 @@ class Plant:
             robot.state_map.free_qpos,
             list(zip(self.contacts.names, sites, strict=True)),
         )
+        self._torque = TorqueChannel(plant.torque, len(dofs), control_dt)
+        self._sensor = Sensor(plant.sensing, robot.state_map)
         self._t0 = 0.0
 
     @property
@@ -70,7 +77,12 @@ class Plant:
         self.falls.start(self.data)
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
+        """The true (qpos, qvel)."""
         return self.data.qpos.copy(), self.data.qvel.copy()
+
+    def measured_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """(qpos, qvel) as the controller's sensors report it (plant.sensing; the true state if off)."""
+        return self._sensor(self.data.qpos.copy(), self.data.qvel.copy())
 
     def step(self, tau: np.ndarray) -> None:
         """Apply joint torques (pinocchio joint order) for one control period.
@@ -85,7 +97,7 @@ class Plant:
                 f"refused joint torques at t = {self.t:.3f} s: "
                 + (f"non-finite for {', '.join(bad)}" if bad else f"shape {tau.shape}")
             )
-        self.data.ctrl[self.robot.state_map.act_idx] = tau
+        self.data.ctrl[self.robot.state_map.act_idx] = self._torque(tau)
         self.data.xfrc_applied[:] = 0.0
         t = self.t
         for apply in self._apply:

@@ -39,14 +39,16 @@ torque_limits:
   l_wrist_z: 20.0
   l_wrist_x: 20.0
 standing_posture:
-  # bent knees (feet flat, torso upright); hands in front of the chest. wrist_z = -/+ pi/2 turns
+  # bent knees (feet flat, torso upright): knees 1.2 rad leave ~11 cm of CoM rise before the legs
+  # straighten (1.0 rad left ~8 cm: a +5 cm step overshot onto the knee stops under 2 x 5 kg);
+  # hands in front of the chest. wrist_z = -/+ pi/2 turns
   # wrist_x into a hand-pitch axis, so the hands can move +-0.25 m vertically at fixed orientation.
-  r_hip_y: -0.5
-  r_knee_y: 1.0
-  r_ankle_y: -0.5
-  l_hip_y: -0.5
-  l_knee_y: 1.0
-  l_ankle_y: -0.5
+  r_hip_y: -0.6
+  r_knee_y: 1.2
+  r_ankle_y: -0.6
+  l_hip_y: -0.6
+  l_knee_y: 1.2
+  l_ankle_y: -0.6
   r_shoulder_y: -0.5
   r_shoulder_x: -0.15
   r_elbow_y: -1.5

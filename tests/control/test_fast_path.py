@@ -1,8 +1,8 @@
 """The fast tick computes what the straightforward formulas compute (issue "Speed").
 
 The reference below shares no code with the controller's tick: explicit T and np.linalg.inv(T),
-M̃ = T⁻ᵀ M T⁻¹ and M̃⁻¹ = inv(M̃), explicit projector matrices N_i (eq. 3) and N_null (eq. 21),
-the task compliances written from DESIGN.md §6, and G = J_balᵀ diag(R_f, R_f). Its wrench problem
+M̃ = T⁻ᵀ M T⁻¹ and M̃⁻¹ = inv(M̃), explicit projector matrices N_i (eq. 3) and N_null (eq. 21)
+and their regularized forms for the posture damping (tests/reference.py), the task compliances written from DESIGN.md §6, and G = J_balᵀ diag(R_f, R_f). Its wrench problem
 is then solved by `wrench_qp.solve`, the staged solver that tests/test_wrench_qp.py checks on its
 own (constraints, analytic solution, agreement of three backends), cold and from scratch; the
 tick uses the fixed, in-place, warm-started hard stage instead.
@@ -14,7 +14,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from conftest import N_RANDOM_STATES, random_state, rel_err
-from reference import solve
+from reference import regularized_null_projector_joint, regularized_projector, solve
 
 from hwbc_cli.control.controller import Controller, Reference
 from hwbc_cli.control.params import QP_BACKENDS, ControllerParams, com_damping
@@ -77,20 +77,24 @@ def reference_inputs(robot, q, v, ref, variant, params):
     F_int = np.concatenate([compliance(*pose[h], J[h] @ v, *ref.hands[h], *hand_gains) for h in hands])
     D_c = com_damping(params, robot.mass)
     F_c = compliance(x_c, R_b, xi[:6], ref.x_c, ref.R_c, gn.K_c, D_c, gn.L_c, gn.B_c)
-    tau_pose = gn.K_pose * (q[7:] - ref.theta) + gn.D_pose * v[6:]
+    tau_K = gn.K_pose * (q[7:] - ref.theta)  # exact projectors
+    tau_D = gn.D_pose * v[6:]  # projectors regularized in the interaction rows
+    lam = params.posture_damping_reg
 
     Jt = {k: J[k] @ T_inv for k in J}
     J_bal = np.vstack([Jt[f] for f in feet])
     tasks = {
         "int": (np.vstack([Jt[h] for h in hands]), F_int),
         "com": (np.eye(6, nv), F_c),
-        "pose": (np.eye(nv)[6:], tau_pose),
+        "pose": (np.eye(nv)[6:], tau_K),
     }
+    n_bal, n_int = J_bal.shape[0], tasks["int"][0].shape[0]
     if variant == "hro":
         J_th = np.vstack([J_bal, tasks["int"][0]])[:, 6:]
         N_null = np.eye(n) - J_th.T @ np.linalg.inv(J_th @ J_th.T) @ J_th
+        N_null_reg = regularized_null_projector_joint(J_th, np.arange(n_bal, n_bal + n_int), lam)
         r = {k: tasks[k][0].T @ tasks[k][1] for k in ("int", "com")}
-        tau_after = -N_null @ tau_pose
+        tau_after = -N_null @ tau_K - N_null_reg @ tau_D
     else:
         order = ("int", "com", "pose") if variant == "int_over_com" else ("com", "int", "pose")
         r, J_aug = {}, J_bal
@@ -98,6 +102,10 @@ def reference_inputs(robot, q, v, ref, variant, params):
             N = np.eye(nv) - J_aug.T @ np.linalg.inv(J_aug @ M_t_inv @ J_aug.T) @ J_aug @ M_t_inv
             r[k] = N @ tasks[k][0].T @ tasks[k][1]
             J_aug = np.vstack([J_aug, tasks[k][0]])
+        # J_aug is now [J_bal; J_2; J_3; J_pose]: the posture damping's projector uses the first three
+        int_rows = n_bal + (0 if order[0] == "int" else 6) + np.arange(n_int)
+        N_reg = regularized_projector(J_aug[: n_bal + n_int + 6], M_t_inv, int_rows, lam)
+        r["pose"] = r["pose"] + N_reg @ tasks["pose"][0].T @ tau_D
         tau_after = np.zeros(n)
     X = [np.kron(np.eye(2), pose[f][1]) for f in feet]  # diag(R_f, R_f)
     G = np.hstack([Jt[f].T @ X_f for f, X_f in zip(feet, X, strict=True)])

@@ -1,14 +1,18 @@
-"""Projectors and Ξ (eq. 3, 10, 21): identities at seeded random states."""
+"""Projectors and Ξ (eq. 3, 10, 21): identities at seeded random states; the posture damping's
+regularized projector (ControllerParams.posture_damping_reg): dissipative, zero at rest, exact at λ = 0."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import IDENTITY_REL, N_RANDOM_STATES, random_state
-from reference import M_t_inv, null_projector_joint, projector
+from conftest import IDENTITY_REL, N_RANDOM_STATES, random_state, rel_err
+from reference import M_t_inv, null_projector_joint, projector, regularized_null_projector_joint
 
+from hwbc_cli.control import controller as controller_module
 from hwbc_cli.control import dynamics
+from hwbc_cli.control.controller import Controller, Reference
 from hwbc_cli.control.hierarchy import task_columns
+from hwbc_cli.control.params import ControllerParams
 from hwbc_cli.control.variants import REGISTRY, get_variant
 from hwbc_cli.errors import HwbcError
 
@@ -101,3 +105,136 @@ def test_posture_column_does_positive_work_toward_the_desired_posture(robot, pin
 def test_unknown_variant_lists_the_valid_ones():
     with pytest.raises(HwbcError, match="int_over_com, com_over_int, hro"):
         get_variant("int-over-com")
+
+
+# -- the posture damping's regularized projector (ControllerParams.posture_damping_reg) -------------
+
+LAM = ControllerParams().posture_damping_reg
+
+
+def _damping_only(F, tau_damp):
+    """The task wrenches with the posture torque all damping part (stiffness part zero)."""
+    return {**F, "pose": np.zeros_like(tau_damp), "pose_damping": tau_damp}
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+@pytest.mark.parametrize("name", ["int_over_com", "com_over_int"])
+def test_projected_damping_column_dissipates(robot, pin_data, seed, name):
+    """The damping column r_D = N_4,reg J_poseᵀ D θ̇ (control action −r_D):
+    - along every motion ξ the higher-priority tasks allow (their rows J ξ = 0), its power is
+      −ξᵀ r_D = −D |θ̇|² (θ̇ = ξ's joints), the same as the exact projector's;
+    - for any θ̇, the joint acceleration it alone produces, θ̈ = −J_pose M̃⁻¹ r_D, decelerates:
+      θ̇ᵀ θ̈ ≤ 0, and at least as much as with the exact N_4 (the regularization only adds damping,
+      along the interaction task's range where N_4 removes it)."""
+    d, J_bal, J, F = _setup(robot, pin_data, seed)
+    variant = get_variant(name)
+    D = ControllerParams().gains.D_pose
+    Mi = M_t_inv(d)
+    higher = np.vstack([J_bal, *(J[k] for k in variant.order)])
+    P = np.eye(robot.model.nv) - np.linalg.pinv(higher) @ higher
+    xi = P @ np.random.default_rng(seed).normal(size=robot.model.nv)
+    assert np.linalg.norm(higher @ xi) < 1e-8 * np.linalg.norm(xi)
+    r, _ = task_columns(variant, d, len(J_bal), _damping_only(F, D * xi[6:]), LAM)
+    power = -xi @ r["pose"]
+    assert power < 0
+    assert abs(power + D * xi[6:] @ xi[6:]) < IDENTITY_REL * 1e2 * D * xi[6:] @ xi[6:]
+
+    theta_dot = d.xi[6:]  # a general joint velocity: every task moves
+    r_reg, _ = task_columns(variant, d, len(J_bal), _damping_only(F, D * theta_dot), LAM)
+    r_exact, _ = task_columns(variant, d, len(J_bal), _damping_only(F, D * theta_dot), 0.0)
+    dec_reg = theta_dot @ (-J["pose"] @ Mi @ r_reg["pose"])
+    dec_exact = theta_dot @ (-J["pose"] @ Mi @ r_exact["pose"])
+    tol = IDENTITY_REL * 1e2 * abs(D * theta_dot @ J["pose"] @ Mi @ J["pose"].T @ theta_dot)
+    assert dec_exact <= tol
+    assert dec_reg <= dec_exact + tol
+    assert dec_reg < dec_exact - 1e3 * tol  # the regularization acts (it damps the interaction range)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_hro_damping_torque_dissipates(robot, pin_data, seed):
+    """HRO's damping part −N_null,reg D θ̇: θ̇ᵀ τ_D ≤ θ̇ᵀ (−N_null D θ̇) ≤ 0 for any θ̇
+    (J_θᵀ (J_θ J_θᵀ + E)⁻¹ J_θ ≤ J_θᵀ (J_θ J_θᵀ)⁻¹ J_θ ≤ I for E ≥ 0)."""
+    d, J_bal, J, F = _setup(robot, pin_data, seed)
+    D = ControllerParams().gains.D_pose
+    theta_dot = d.xi[6:]
+    hro = get_variant("hro")
+    _, tau_reg = task_columns(hro, d, len(J_bal), _damping_only(F, D * theta_dot), LAM)
+    _, tau_exact = task_columns(hro, d, len(J_bal), _damping_only(F, D * theta_dot), 0.0)
+    tol = IDENTITY_REL * 1e2 * D * theta_dot @ theta_dot
+    assert theta_dot @ tau_exact <= tol
+    assert theta_dot @ tau_reg <= theta_dot @ tau_exact + tol
+    assert theta_dot @ tau_reg < theta_dot @ tau_exact - 1e3 * tol
+    J_theta = np.vstack([J_bal, J["int"]])[:, 6:]
+    n_bal = len(J_bal)
+    N_reg = regularized_null_projector_joint(J_theta, np.arange(n_bal, n_bal + len(J["int"])), LAM)
+    assert rel_err(tau_reg, -N_reg @ (D * theta_dot)) < IDENTITY_REL
+
+
+@pytest.mark.parametrize("seed", SEEDS[:4])
+@pytest.mark.parametrize("name", list(REGISTRY))
+def test_damping_column_vanishes_at_rest(robot, pin_data, seed, name):
+    """θ̇ = 0: the columns with the regularized damping projector are the paper's (λ = 0)."""
+    d, J_bal, _, F = _setup(robot, pin_data, seed)
+    variant = get_variant(name)
+    F = {**F, "pose_damping": np.zeros(robot.n)}
+    r_reg, tau_reg = task_columns(variant, d, len(J_bal), F, LAM)
+    r_exact, tau_exact = task_columns(variant, d, len(J_bal), F, 0.0)
+    assert set(r_reg) == set(r_exact)
+    for k in r_exact:
+        np.testing.assert_allclose(r_reg[k], r_exact[k], rtol=1e-14, atol=0, err_msg=k)
+    np.testing.assert_allclose(tau_reg, tau_exact, rtol=1e-14, atol=0)
+
+
+def _tick_columns(robot, monkeypatch, name, reg, q, v):
+    """Tick a controller with posture_damping_reg = reg; return (its r, tau_after, τ, dynamics, reference)."""
+    ctrl = Controller(robot, name, ControllerParams(posture_damping_reg=reg))
+    ref = ctrl.capture_reference(q)
+    ref = Reference(ref.x_c, ref.R_c, ref.hands, ref.theta + 0.05)  # a nonzero posture stiffness part
+    seen = {}
+
+    def spy(*args):
+        seen["r"], seen["tau_after"] = out = task_columns(*args)
+        return out
+
+    monkeypatch.setattr(controller_module, "task_columns", spy)
+    res = ctrl.tick(q, v, ref)
+    return seen["r"], seen["tau_after"], res.tau, res.dyn, ref
+
+
+@pytest.mark.parametrize("name", list(REGISTRY))
+def test_tick_without_regularization_is_the_papers_exact_projection(robot, monkeypatch, name):
+    """posture_damping_reg = 0: the tick projects the whole τ_pose = K_pose (θ − θ^d) + D_pose θ̇
+    with the exact N_4 (eq. 3), or N_null (eq. 21) for HRO."""
+    rng = np.random.default_rng(3)
+    q = robot.q_stand.copy()
+    q[7:] += rng.uniform(-0.05, 0.05, robot.n)
+    v = 0.3 * rng.normal(size=robot.model.nv)
+    r, tau_after, _, d, ref = _tick_columns(robot, monkeypatch, name, 0.0, q, v)
+    g = ControllerParams().gains
+    tau_pose = g.K_pose * (q[7:] - ref.theta) + g.D_pose * v[6:]
+    variant = get_variant(name)
+    J_bal = d.J_t_stack[: 6 * len(robot.contacts)]
+    J_int = d.J_t_stack[len(J_bal) :]
+    J_com = np.eye(6, robot.model.nv)
+    if variant.projected:
+        J_aug = np.vstack([J_bal, *({"int": J_int, "com": J_com}[k] for k in variant.order)])
+        slow = projector(J_aug, M_t_inv(d)) @ np.concatenate([np.zeros(6), tau_pose])
+        assert rel_err(r["pose"], slow) < 1e-10
+    else:
+        slow = -null_projector_joint(np.vstack([J_bal, J_int])[:, 6:]) @ tau_pose
+        assert rel_err(tau_after, slow) < 1e-10
+    _, _, tau_default, _, _ = _tick_columns(robot, monkeypatch, name, LAM, q, v)
+    _, _, tau_paper, _, _ = _tick_columns(robot, monkeypatch, name, 0.0, q, v)
+    assert rel_err(tau_default, tau_paper) > 1e-6  # moving: the default's damping differs
+
+
+@pytest.mark.parametrize("name", list(REGISTRY))
+def test_tick_at_rest_is_unchanged_by_the_regularization(robot, monkeypatch, name):
+    """θ̇ = 0 (the whole state at rest): the default controller's τ is the paper's (λ = 0)."""
+    rng = np.random.default_rng(4)
+    q = robot.q_stand.copy()
+    q[7:] += rng.uniform(-0.05, 0.05, robot.n)
+    v = np.zeros(robot.model.nv)
+    _, _, tau_default, _, _ = _tick_columns(robot, monkeypatch, name, LAM, q, v)
+    _, _, tau_paper, _, _ = _tick_columns(robot, monkeypatch, name, 0.0, q, v)
+    assert rel_err(tau_default, tau_paper) < 1e-12

@@ -41,6 +41,9 @@ def test_a_run_that_straightens_the_knees_is_flagged_and_its_claims_invalid(tmp_
     assert all("r_knee_y" in s for s in summary["joint_limits"])
     cmp = hwbc("compare", str(out), "--format", "md")
     assert cmp.returncode == 0, cmp.stderr
-    assert "0.00294 (joint limit: r_knee_y+l_knee_y)" in cmp.stdout
+    ioc = summary[(summary.variant == "int_over_com") & (summary.quantity == "hand_r_pos_err")]["peak"].iloc[
+        0
+    ]
+    assert f"{ioc:.3g} (joint limit: r_knee_y+l_knee_y)" in cmp.stdout
     assert "| invalid (int_over_com at joint limit r_knee_y+l_knee_y, " in cmp.stdout
     assert "| held |" not in cmp.stdout

@@ -387,3 +387,24 @@ def test_fuzzed_scenarios_raise_only_scenario_error(data):
 )
 def test_fuzzed_text_raises_only_scenario_error(text):
     _load_text(text)
+
+
+def test_plant_options_are_read_and_checked(tmp_path, robots):
+    text = BASE + (
+        "plant:\n  joint_friction: 2\n  model_error: {seed: 3, mass: 0.05, bodies: {torso: 1.1}}\n"
+        "  torque: {lag: 0.002, delay: 1}\n  sensing: {q_noise: 1.0e-4, delay: 2}\n"
+    )
+    s = load_scenario(write(tmp_path, text), robots)
+    assert s.plant.joint_friction == 2.0 and s.plant.model_error.bodies == {"torso": 1.1}
+    assert s.plant.torque.delay == 1 and s.plant.sensing.delay == 2 and s.plant.model_error.seed == 3
+    again = load_scenario(write(tmp_path, yaml.safe_dump(s.to_dict()), "again.yaml"), robots)
+    assert again.plant == s.plant
+    for bad, field, fragment in (
+        ("  model_error: {bodies: {torsoo: 1.1}}", "plant.model_error.bodies.torsoo", "unknown body of robot minibot"),
+        ("  torque: {delay: 1.5}", "plant.torque.delay", "must be a whole number"),
+        ("  sensing: {q_noise: -1}", "plant.sensing.q_noise", "must be >= 0"),
+        ("  model_error: {mass: 2}", "plant.model_error.mass", "must be <= 1"),
+    ):  # fmt: skip
+        msg = message(write(tmp_path, BASE + "plant:\n" + bad + "\n"), robots)
+        assert msg.startswith(f"{tmp_path / 's.yaml'}:{len(BASE.splitlines()) + 2}: {field}: "), msg
+        assert fragment in msg, msg

@@ -64,7 +64,7 @@ def _assert_error(robots, load, old, new, marker, field, fragment):  # type: ign
     [
         ("  hand_r: hand_r", "  hand_r: palm_r", "hand_r: palm_r", "frames.hand_r", "no site 'palm_r' (sites: sole_r"),
         ("  r_hip_z: 130.0\n", "", "torque_limits:", "torque_limits", "missing ['r_hip_z']"),
-        ("  r_knee_y: 1.0", "  r_knee: 1.0", "standing_posture:", "standing_posture", "unknown joints ['r_knee']"),
+        ("  r_knee_y: 1.2", "  r_knee: 1.2", "standing_posture:", "standing_posture", "unknown joints ['r_knee']"),
         ("neck_z: 0.0", "neck_q: 0.0", "locked_joints:", "locked_joints.neck_q", "no joint 'neck_q'"),
     ],
 )  # fmt: skip

@@ -39,8 +39,8 @@ def test_lateral_com_step_int_over_com_still_protects_the_hand(sens):
     )  # 0.162
     assert (
         ratio(sens, "com_step_lateral", "hand_r_rot_err", "peak", ["int_over_com"], ["hro", "com_over_int"])
-        < 0.15
-    )  # 0.053
+        < 0.4
+    )  # 0.279 (0.053 with the stance before 2026-12-16 and no posture-damping regularization)
     assert (
         1.0 < ratio(sens, "com_step_lateral", "hand_r_pos_err", "peak", ["com_over_int"], ["hro"]) < 2.0
     )  # 1.30
@@ -87,8 +87,17 @@ def test_the_variations_carry_the_papers_claims_and_compare_judges_them(sens_fol
 
     _, _, verdicts = compare(sens_folder)
     labels = {(vd.scenario, vd.claim.text): vd.label for vd in verdicts}
-    assert len(labels) == 9
+    assert len(labels) == 10
     not_held = [k for k, label in labels.items() if label != "held"]
     assert not_held == [("hand_trajectory_slow", "CoM-frame orientation error about equal for all three")], (
         labels
     )
+
+
+def test_the_loaded_com_step_reaches_its_reference_off_the_joint_stops(sens, sens_folder):
+    """5 kg at each hand and a +5 cm CoM step, frictionless: Int-over-CoM and HRO end within 1 mm of
+    the CoM reference (measured 0.077 mm), no joint within 0.02 rad of a stop (every run)."""
+    for v in ("int_over_com", "hro"):
+        assert value(sens, "com_step_loaded", v, "com_pos_err", "steady_state") < 1e-3
+    rows = sens[sens.scenario == "com_step_loaded"]
+    assert (rows["joint_limits"] == "").all() and (rows["status"] == "ok").all()
