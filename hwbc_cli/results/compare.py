@@ -23,7 +23,7 @@ def load_results(folder: Path) -> tuple[pd.DataFrame, dict[str, tuple[Claim, ...
         raise HwbcError(f"{folder}: no <scenario>/summary.csv found (run `hwbc run` first)")
     summary = pd.concat([pd.read_csv(f) for f in files], ignore_index=True)
     if "joint_limits" in summary:  # an empty cell is "no joint at a limit", not a missing value
-        summary["joint_limits"] = summary["joint_limits"].fillna("")
+        summary["joint_limits"] = summary["joint_limits"].astype(object).fillna("")
     claims: dict[str, tuple[Claim, ...]] = {}
     for scenario, grp in summary.groupby("scenario", sort=False):
         run_json = folder / str(scenario) / str(grp["variant"].iloc[0]) / "run.json"
