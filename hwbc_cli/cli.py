@@ -35,8 +35,10 @@ console = Console()
 err_console = Console(stderr=True)
 
 
-def _sigterm_as_interrupt(signum: int, frame: object) -> None:
-    raise KeyboardInterrupt("SIGTERM")  # the runner records the run as interrupted and flushes its data
+def _signal_as_interrupt(signum: int, frame: object) -> None:
+    """SIGTERM and SIGHUP (the terminal closed) stop a batch like Ctrl-C: the runner records the run
+    as interrupted, with the signal's name, and keeps its data."""
+    raise KeyboardInterrupt(signal.Signals(signum).name)
 
 
 @app.callback()
@@ -146,7 +148,7 @@ def run(
     scenarios: Annotated[list[Path], typer.Argument(help="scenario files or folders (a folder is a batch)")],
     variant: Annotated[list[str] | None, typer.Option(help="run only this variant (repeatable)")] = None,
     robot: Annotated[str | None, typer.Option(help="robot to use instead of the scenario's")] = None,
-    out: Annotated[Path, typer.Option(help="results folder")] = Path("results"),
+    out_arg: Annotated[str, typer.Option("--out", help="results folder")] = "results",
     jobs: Annotated[int, typer.Option(min=1, help="runs in parallel processes")] = 1,
     debug: Annotated[bool, typer.Option(help="show tracebacks")] = False,
 ) -> None:
@@ -154,6 +156,9 @@ def run(
     from hwbc_cli.run.base import run_batch
 
     _logging(debug)
+    if not out_arg.strip():
+        raise _bad_input(HwbcError("--out: an empty folder name (give a folder, e.g. --out results)"), debug)
+    out = Path(out_arg)
     loaded = _load(scenarios, debug, robot)
     variant = list(dict.fromkeys(variant or []))  # a variant given twice runs once
     try:  # every check before anything is written: bad input leaves no folder behind
@@ -162,7 +167,8 @@ def run(
     except HwbcError as exc:
         raise _bad_input(exc, debug) from None
     pairs = [(s, v) for s in loaded for v in (variant or s.variants)]
-    signal.signal(signal.SIGTERM, _sigterm_as_interrupt)
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, _signal_as_interrupt)
     _compile_kernels_once(pairs[0][0].robot)
     with _progress_bar(pairs) as update:
         records = run_batch(pairs, out, jobs, update)

@@ -234,13 +234,14 @@ def load_scenario(path: str | Path, robots: str | Path | None = None, robot: str
 def load_scenarios(
     paths: Iterable[str | Path], robots: str | Path | None = None, robot: str | None = None
 ) -> list[Scenario]:
-    """Files as given, a directory as every *.yaml in it (sorted); names must be unique across the batch."""
+    """Files as given, a directory as every *.yaml and *.yml in it (sorted); names must be unique
+    across the batch."""
     files: list[Path] = []
     for p in map(Path, paths):
         if p.is_dir():
-            found = sorted(p.glob("*.yaml"))
+            found = sorted([*p.glob("*.yaml"), *p.glob("*.yml")])
             if not found:
-                raise ScenarioError(f"{p}: directory holds no *.yaml scenario files")
+                raise ScenarioError(f"{p}: directory holds no *.yaml or *.yml scenario files")
             files += found
         else:
             files.append(p)

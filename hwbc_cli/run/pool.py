@@ -24,8 +24,8 @@ _WORKER: dict[str, Any] = {}  # in a pool process: the parent's progress queue a
 def _worker_init(log_level: int, progress_queue: Any, stop_event: Any) -> None:
     """Workers leave SIGINT/SIGTERM to the parent, which asks them to stop through the event; they
     log `level: message` lines to the shared stderr at the parent's level."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, signal.SIG_IGN)
     _WORKER.update(queue=progress_queue, stop=stop_event)
     handler = logging.StreamHandler()
     handler.setFormatter(_LowerLevelFormatter("%(levelname)s: %(message)s"))
@@ -48,7 +48,7 @@ def _worker(job: Job, out: Path) -> RunRecord | None:
 
 
 class ProcessPoolExecutor:
-    """`jobs` spawned processes on this machine. SIGINT / SIGTERM to this process set the stop
+    """`jobs` spawned processes on this machine. SIGINT / SIGTERM / SIGHUP to this process set the stop
     event: the running runs end `interrupted` with their data, the queued ones never start."""
 
     def __init__(self, jobs: int) -> None:
@@ -59,7 +59,8 @@ class ProcessPoolExecutor:
         q, stop_event = ctx.Queue(), ctx.Event()
         signals: list[int] = []
         main_thread = threading.current_thread() is threading.main_thread()
-        old = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)} if main_thread else {}
+        stops = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+        old = {sig: signal.getsignal(sig) for sig in stops} if main_thread else {}
         # While the workers start, SIGINT is ignored: they inherit that, so a Ctrl-C to the process
         # group cannot kill one before _worker_init. Afterwards a signal only sets a flag (no exception
         # in the middle of a queue operation); _wait turns it into the stop event.

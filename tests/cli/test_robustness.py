@@ -116,7 +116,7 @@ def _empty_file(tmp: Path) -> tuple[Path, str]:
 def _empty_dir(tmp: Path) -> tuple[Path, str]:
     (tmp / "nothing").mkdir()
     (tmp / "nothing" / "notes.txt").write_text("not a scenario")
-    return tmp / "nothing", "nothing: directory holds no *.yaml scenario files"
+    return tmp / "nothing", "nothing: directory holds no *.yaml or *.yml scenario files"
 
 
 def _huge_file(tmp: Path) -> tuple[Path, str]:
@@ -153,6 +153,7 @@ def test_bad_options_are_exit_2_and_write_nothing(tmp_path):
         (["--variant", "hro", "--variant", "int-over-com"], "int_over_com, com_over_int, hro"),
         (["--out", str(a_file)], f"--out: {a_file} exists and is not a folder"),
         (["--out", str(a_file / "sub")], f"--out: {a_file} is not a folder"),
+        (["--out", ""], "--out: an empty folder name"),
     ]
     for args, expected in cases:
         res = hwbc("run", str(good), *(args if "--out" in args else [*args, "--out", str(out)]))
@@ -385,7 +386,7 @@ def _assert_valid_partial(vdir: Path, duration: float = 30.0) -> dict:
     return info
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP])
 def test_a_signal_flushes_the_run_marks_it_interrupted_and_starts_no_other(tmp_path, sig):
     scenario = short_scenario(tmp_path, **LONG)
     out = tmp_path / "out"

@@ -408,3 +408,12 @@ def test_plant_options_are_read_and_checked(tmp_path, robots):
         msg = message(write(tmp_path, BASE + "plant:\n" + bad + "\n"), robots)
         assert msg.startswith(f"{tmp_path / 's.yaml'}:{len(BASE.splitlines()) + 2}: {field}: "), msg
         assert fragment in msg, msg
+
+
+def test_a_folder_batch_reads_yml_files_too(tmp_path, robots):
+    d = tmp_path / "batch"
+    d.mkdir()
+    write(d, BASE.replace("name: test_case", "name: b_case"), "b.yaml")
+    write(d, BASE.replace("name: test_case", "name: a_case"), "a.yml")
+    write(d, "not a scenario", "notes.txt")
+    assert [s.name for s in load_scenarios([d], robots)] == ["a_case", "b_case"]
