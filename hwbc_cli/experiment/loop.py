@@ -38,6 +38,12 @@ PROGRESS_EVERY = 200  # ticks between two progress reports
 Progress = Callable[[float], None]
 _AXES = ("x", "y", "z", "rx", "ry", "rz")
 _WRENCH = ("fx", "fy", "fz", "mx", "my", "mz")
+# The plant's true state in pinocchio's convention (model/state.py): base position and quaternion
+# (x, y, z, w) in W, base twist (v, ω) in the base frame, then q_<joint>, dq_<joint>: enough to
+# replay or inspect any logged instant.
+STATE_BASE = [
+    f"base_{a}" for a in ("x", "y", "z", "qx", "qy", "qz", "qw", "vx", "vy", "vz", "wx", "wy", "wz")
+]
 
 
 @dataclass
@@ -60,7 +66,8 @@ class Outcome:
 
 
 def columns(robot: Robot) -> list[str]:
-    """The time series' columns: poses by role, errors by quantity name, wrenches by contact name."""
+    """The time series' columns: poses by role, errors by quantity name, wrenches by contact name,
+    the commanded torques, the plant's full state (STATE_BASE, q_<joint>, dq_<joint>)."""
     cols = ["t", "reference"]
     for f in ("com", *robot.hands):
         cols += [f"ref_{f}_{a}" for a in _AXES] + [f"{f}_{a}" for a in _AXES]
@@ -69,6 +76,7 @@ def columns(robot: Robot) -> list[str]:
     cols += [f"F_cmd_{c}_{w}" for c in robot.contacts.names for w in _WRENCH]
     cols += [f"F_meas_{c}_{w}" for c in robot.contacts.names for w in _WRENCH]
     cols += [f"tau_{j}" for j in robot.joint_names]
+    cols += STATE_BASE + [f"q_{j}" for j in robot.joint_names] + [f"dq_{j}" for j in robot.joint_names]
     cols += ["qp_status", "relaxed", "tick_us"]
     return cols
 
@@ -125,6 +133,9 @@ class _Run:
             row += list(errs[h])
         row += list(errs["com"])
         row += [*res.F_bal, *self.plant.contact_wrenches(), *res.tau]
+        q, v = self.robot.state_map.to_pin(self.plant.data.qpos, self.plant.data.qvel)
+        n = self.robot.n
+        row += [*q[:7], *v[:6], *q[7 : 7 + n], *v[6 : 6 + n]]
         row += [res.qp_status, "+".join(res.relaxed), round(res.timing["tick"] * 1e6, 1)]
         return row
 
