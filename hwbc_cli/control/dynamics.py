@@ -84,7 +84,7 @@ def compute(
     pin.updateFramePlacements(model, data)
     J_com = pin.jacobianCenterOfMass(model, data, False)  # uses the kinematics above
     x_c = data.com[0].copy()
-    # pinocchio ≥ 3 fills both triangles of M⁻¹ (tests/test_fast_path.py checks it).
+    # pinocchio ≥ 3 fills both triangles of M⁻¹ (tests/control/test_fast_path.py checks it).
     M_inv = pin.computeMinverse(model, data, q)
     frame_ids = robot.frame_ids
     oMf = data.oMf

@@ -6,7 +6,7 @@ call it), without the ~100 small numpy calls per tick that cost more than their 
 Each kernel takes and returns plain float64 arrays. They are compiled on first use and cached on
 disk (numba `cache=True`, in __pycache__ or numba's user cache), so only the first run on a machine
 pays the compile time (10-25 s; `make install` pays it). NUMBA_DISABLE_JIT=1 runs them as plain
-Python. tests/test_fast_path.py holds the tick to the explicit formulas (explicit projectors,
+Python. tests/control/test_fast_path.py holds the tick to the explicit formulas (explicit projectors,
 explicit inverses) at seeded random states.
 
 fastmath allows reassociation and fused multiply-adds only (no assumptions about NaN or inf), so
@@ -112,7 +112,7 @@ def from_com_coordinates_T(X, T_inv):
 
 @kernel
 def quat_of(m):
-    """Unit quaternion (x, y, z, η ≥ 0) of a rotation matrix (Shepperd), the one implementation (tasks.quat_of)."""
+    """Unit quaternion (x, y, z, η ≥ 0) of a rotation matrix (Shepperd), the one implementation."""
     m00, m01, m02 = m[0, 0], m[0, 1], m[0, 2]
     m10, m11, m12 = m[1, 0], m[1, 1], m[1, 2]
     m20, m21, m22 = m[2, 0], m[2, 1], m[2, 2]
@@ -140,7 +140,7 @@ def quat_of(m):
 
 @kernel
 def cartesian_wrench(p, R, twist, p_d, R_d, gains, out):
-    """tasks.cartesian_wrench into out (6,): gains (4, 3) = rows K, D (W axes), L, B (R's axes)."""
+    """The Cartesian compliance of tasks.py into out (6,): gains (4, 3) = rows K, D (W axes), L, B (R's axes)."""
     E = np.empty((3, 3))  # R_dᵀ R
     for i in range(3):
         for j in range(3):
@@ -252,18 +252,14 @@ def hierarchy_columns(K, m_1, m_2, M_inv, T_inv, F_2, F_3, tau_pose, tau_damp, r
     P = K @ M_inv
     S = P @ K.T
     L = _cholesky_lower(S)
-    if L.shape[0] == 0:
+    L_reg = L if lam == 0.0 or L.shape[0] == 0 else _cholesky_regularized(S, L, reg_lo, reg_hi, lam)
+    if L_reg.shape[0] == 0:  # not positive definite: the unprojected columns, flagged (the caller raises)
         U = np.ascontiguousarray(Ut[:3].T)
         U[:, 2] += Ut[3]
         return U, False
     Zt = Ut @ P.T  # rows (K M⁻¹ u)ᵀ
     _solve_cholesky_rows(L, Zt[:3], np.array([m_1, m_2, m]))
     if lam != 0.0:
-        L_reg = _cholesky_regularized(S, L, reg_lo, reg_hi, lam)
-        if L_reg.shape[0] == 0:
-            U = np.ascontiguousarray(Ut[:3].T)
-            U[:, 2] += Ut[3]
-            return U, False
         _solve_cholesky_rows(L_reg, Zt[3:], np.array([m]))
     Ut[2] += Ut[3]  # the posture column is linear in u: add the damping part before mapping back
     Zt[2] += Zt[3]
@@ -280,16 +276,14 @@ def null_space_torque(J_t, tau, tau_damp, reg_lo, reg_hi, lam):
     J_theta = np.ascontiguousarray(J_t[:, 6:])
     S = J_theta @ J_theta.T
     L = _cholesky_lower(S)
-    if L.shape[0] == 0:
+    L_reg = L if lam == 0.0 or L.shape[0] == 0 else _cholesky_regularized(S, L, reg_lo, reg_hi, lam)
+    if L_reg.shape[0] == 0:  # not positive definite: flagged (the caller raises)
         return -(tau + tau_damp), False
     m = L.shape[0]
     if lam == 0.0:
         y = (J_theta @ (tau + tau_damp)).reshape(1, m)
         _solve_cholesky_rows(L, y, np.array([m]))
         return J_theta.T @ y[0] - (tau + tau_damp), True
-    L_reg = _cholesky_regularized(S, L, reg_lo, reg_hi, lam)
-    if L_reg.shape[0] == 0:
-        return -(tau + tau_damp), False
     y = (J_theta @ tau).reshape(1, m)
     y_d = (J_theta @ tau_damp).reshape(1, m)
     _solve_cholesky_rows(L, y, np.array([m]))

@@ -172,6 +172,14 @@ class Claim:
         return {"text": self.text, "quantity": self.quantity, "statistic": self.statistic,
                 "subject": list(self.subject), "others": list(self.others), "bounds": [self.low, self.high]}  # fmt: skip
 
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> Claim:
+        """The inverse of to_dict (a resolved scenario's claims, as run.json keeps them)."""
+        low, high = d["bounds"]
+        return cls(
+            d["text"], d["quantity"], d["statistic"], tuple(d["subject"]), tuple(d["others"]), low, high
+        )
+
 
 @dataclass(frozen=True)
 class Scenario:

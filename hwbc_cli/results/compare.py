@@ -29,13 +29,8 @@ def load_results(folder: Path) -> tuple[pd.DataFrame, dict[str, tuple[Claim, ...
         run_json = folder / str(scenario) / str(grp["variant"].iloc[0]) / "run.json"
         if run_json.is_file():
             resolved = json.loads(run_json.read_text()).get("scenario", {})
-            claims[str(scenario)] = tuple(_claim(c) for c in resolved.get("claims", []))
+            claims[str(scenario)] = tuple(Claim.from_dict(c) for c in resolved.get("claims", []))
     return summary, claims
-
-
-def _claim(d: dict) -> Claim:
-    low, high = d["bounds"]
-    return Claim(d["text"], d["quantity"], d["statistic"], tuple(d["subject"]), tuple(d["others"]), low, high)
 
 
 def metrics_table(summary: pd.DataFrame) -> pd.DataFrame:
