@@ -53,10 +53,12 @@ def _say(level: str, msg: str) -> None:
 
 
 def _bad_input(exc: Exception, debug: bool) -> typer.Exit:
-    """The one message for bad input (the traceback only with --debug); exit code 2."""
+    """The message for bad input, one `error:` line per problem (a scenario file reports all of
+    its problems); the traceback only with --debug; exit code 2."""
     if debug and exc.__traceback__ is not None:
         err_console.print(Traceback.from_exception(type(exc), exc, exc.__traceback__))
-    _say("error", str(exc))
+    for line in str(exc).splitlines() or [""]:
+        _say("error", line)
     return typer.Exit(code=2)
 
 

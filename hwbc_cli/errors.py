@@ -2,7 +2,17 @@
 
 
 class HwbcError(Exception):
-    """Base class of every error hwbc reports to a user."""
+    """Base class of every error hwbc reports to a user.
+
+    Several problems at once (a scenario file with three bad fields) are its arguments, one
+    message each: `problems` lists them and str() is them joined, one per line."""
+
+    @property
+    def problems(self) -> tuple[str, ...]:
+        return tuple(str(a) for a in self.args)
+
+    def __str__(self) -> str:
+        return "\n".join(self.problems)
 
 
 class ModelError(HwbcError):
@@ -10,7 +20,7 @@ class ModelError(HwbcError):
 
 
 class ScenarioError(HwbcError):
-    """A scenario file is malformed; the message names file, line and field path."""
+    """A scenario file is malformed; each of its problems names file, line and field path."""
 
 
 class QPError(HwbcError):
@@ -35,3 +45,4 @@ def interrupt_in(exc: BaseException) -> KeyboardInterrupt | None:
         seen.add(id(e))
         e = e.__cause__ or e.__context__
     return None
+

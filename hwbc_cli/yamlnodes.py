@@ -1,19 +1,22 @@
 """Strict readers of composed YAML nodes: every error names ``file:line: field.path: msg``.
 
 `compose_file` reads a file (UTF-8, size-limited) into a node tree; `NodeReader` turns nodes into typed
-values (mappings with known keys, finite numbers, strings from a set of choices, lists of names, vectors)
-and names the node's line and field path when a value is not allowed. The robot spec (model/spec.py,
-ModelError) and the scenario reader (experiment/scenario.py, ScenarioError) build on it.
+values (mappings with known keys, finite numbers in a `Limits` range, strings from a set of choices, lists
+of names, vectors) and names the node's line and field path when a value is not allowed. The robot spec
+(model/spec.py, ModelError) and the scenario reader (experiment/scenario.py, ScenarioError) build on it.
+
+A reader with `collect = True` does not stop at the first problem: `attempt` notes it and goes on with a
+placeholder, mappings skip bad keys, and `raise_problems` raises them all at once, in file order.
 """
 
 from __future__ import annotations
 
 import math
 import re
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import fields, replace
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any, NamedTuple, NoReturn, TypeVar
 
 import yaml
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
@@ -22,6 +25,32 @@ from hwbc_cli.errors import HwbcError, ScenarioError
 
 _PLAIN_NUMBER_RE = re.compile(r"[-+]?(\d[\d_]*\.?\d*|\.\d+)([eE][-+]?\d+)?\Z")
 _TAG = "tag:yaml.org,2002:"
+_INDEX_RE = re.compile(r"(\[\d+\])+$")
+T = TypeVar("T")
+D = TypeVar("D")  # a placeholder's type
+
+
+def bound(x: float) -> str:
+    """A bound in a message: an int as written (a seed's 4294967295), a float as %g (1e+06)."""
+    return str(x) if isinstance(x, int) else f"{x:g}"
+
+
+class Limits(NamedTuple):
+    """The range of a number: low <= x (low < x if strict) and x <= high; None: no bound that side.
+    unit and why go into the error message: `(0 < duration <= 3600 s; at most an hour)`."""
+
+    low: float | None = None
+    high: float | None = None
+    strict: bool = False
+    unit: str = ""
+    why: str = ""
+
+    def describe(self, name: str) -> str:
+        """The allowed range in words, e.g. `0 < duration <= 3600 s; at most an hour`."""
+        lo = "" if self.low is None else f"{bound(self.low)} {'<' if self.strict else '<='} "
+        hi = "" if self.high is None else f" <= {bound(self.high)}"
+        text = f"{lo}{name}{hi}" + (f" {self.unit}" if self.unit else "")
+        return text + (f"; {self.why}" if self.why else "")
 
 
 def compose_file(
@@ -76,6 +105,11 @@ def join(path: str, key: str | int) -> str:
     return f"{path}.{key}" if path else key
 
 
+def field_name(path: str) -> str:
+    """The last name of a field path, without list indices: references.com.position.offset[2] -> offset."""
+    return _INDEX_RE.sub("", path).rsplit(".", 1)[-1]
+
+
 def show(node: Node) -> str:
     """How a node looks in an error message."""
     if isinstance(node, MappingNode):
@@ -92,37 +126,79 @@ class NodeReader:
     """Walks a composed node tree; every node keeps its line for the error message."""
 
     error: type[HwbcError] = ScenarioError  # what fail() raises
+    collect = False  # True: note every problem and go on (see the module docstring); False: stop at the first
 
     def __init__(self, file: str) -> None:
         self.file = file
+        self.problems: list[tuple[tuple[int, int], str]] = []  # ((line, column), message) noted so far
+        self._at = (0, 0)  # where the last fail() was
 
     def fail(self, node: Node, path: str, msg: str) -> NoReturn:
-        raise self.error(f"{self.file}:{node.start_mark.line + 1}: {path or '(top level)'}: {msg}")
+        self._at = (node.start_mark.line + 1, node.start_mark.column)
+        raise self.error(f"{self.file}:{self._at[0]}: {path or '(top level)'}: {msg}")
+
+    def note(self, node: Node, path: str, msg: str, last_on_line: bool = False) -> None:
+        """A problem that does not stop the reader if it collects (fail() if it does not). last_on_line:
+        it sorts after the others of its line (a missing key of a mapping, after its bad keys)."""
+        try:
+            self.fail(node, path, msg)
+        except self.error as e:
+            if not self.collect:
+                raise
+            at = (self._at[0], 1 << 30) if last_on_line else self._at
+            self.problems += [(at, p) for p in e.problems]
+
+    def attempt(self, default: D, read: Callable[..., T], *args: Any, **kwargs: Any) -> T | D:
+        """read(*args, **kwargs); if the reader collects, a problem in it is noted and `default` returned."""
+        if not self.collect:
+            return read(*args, **kwargs)
+        try:
+            return read(*args, **kwargs)
+        except self.error as e:
+            self.problems += [(self._at, p) for p in e.problems]
+            return default
+
+    def raise_problems(self) -> None:
+        """Every problem noted so far, in file order (line, then column), as one error."""
+        if self.problems:
+            raise self.error(*(msg for _, msg in sorted(self.problems, key=lambda p: p[0])))
 
     # -- typed leaves --------------------------------------------------------------------------------------
     def mapping(
         self, node: Node, path: str, allowed: Sequence[str], required: Sequence[str] = (), what: str = "key"
     ) -> dict[str, Node]:
+        """The entries with allowed keys; a bad key is a problem (skipped if the reader collects), and so
+        is a missing required key (then absent from the result)."""
         if not isinstance(node, MappingNode):
             self.fail(node, path, f"expected a mapping with keys {', '.join(allowed)}, got {show(node)}")
         out: dict[str, Node] = {}
         for k, v in node.value:
             if not (isinstance(k, ScalarNode) and k.tag == _TAG + "str"):
-                self.fail(k, path, f"keys must be plain strings ({', '.join(allowed)}), got {show(k)}")
-            if k.value not in allowed:
-                self.fail(k, join(path, k.value), f"unknown {what}; allowed: {', '.join(allowed)}")
-            if k.value in out:
-                self.fail(k, join(path, k.value), "duplicate key")
-            out[k.value] = v
+                self.note(k, path, f"keys must be plain strings ({', '.join(allowed)}), got {show(k)}")
+            elif k.value not in allowed:
+                self.note(k, join(path, k.value), f"unknown {what}; allowed: {', '.join(allowed)}")
+            elif k.value in out:
+                self.note(k, join(path, k.value), "duplicate key")
+            else:
+                out[k.value] = v
         for key in required:
             if key not in out:
-                self.fail(node, join(path, key), f"required {what} missing")
+                self.note(node, join(path, key), f"required {what} missing", last_on_line=True)
         return out
 
     def number(
-        self, node: Node, path: str, low: float | None = None, strict: bool = False, high: float | None = None
+        self,
+        node: Node,
+        path: str,
+        low: float | None = None,
+        strict: bool = False,
+        high: float | None = None,
+        *,
+        unit: str = "",
+        why: str = "",
     ) -> float:
-        """A finite float; with `low`, value >= low (or > low if strict); with `high`, value <= high."""
+        """A finite float; with `low`, value >= low (or > low if strict); with `high`, value <= high.
+        The message of a value out of range names the whole range (with unit and why, if given)."""
         value = math.nan
         if isinstance(node, ScalarNode) and node.tag in (_TAG + "int", _TAG + "float"):
             try:
@@ -140,11 +216,21 @@ class NodeReader:
             self.fail(node, path, f"expected a number, got {show(node)}")
         if not math.isfinite(value):
             self.fail(node, path, f"{node.value!r} must be a finite number")
+        limits = Limits(low, high, strict, unit, why)
+        allowed = ""
+        if unit or why or (low is not None and high is not None):
+            allowed = f" ({limits.describe(field_name(path))})"
         if low is not None and (value < low or (strict and value == low)):
-            self.fail(node, path, f"{value:g} must be {'>' if strict else '>='} {low:g}")
+            self.fail(node, path, f"{value:g} must be {'>' if strict else '>='} {bound(low)}{allowed}")
         if high is not None and value > high:
-            self.fail(node, path, f"{value:g} must be <= {high:g}")
+            self.fail(node, path, f"{value:g} must be <= {bound(high)}{allowed}")
         return value
+
+    def within(self, node: Node, path: str, limits: Limits) -> float:
+        """A finite float in `limits`."""
+        return self.number(
+            node, path, limits.low, limits.strict, limits.high, unit=limits.unit, why=limits.why
+        )
 
     def string(self, node: Node, path: str, choices: Sequence[str] | None = None) -> str:
         allowed = f" (one of {', '.join(choices)})" if choices is not None else ""
@@ -161,16 +247,17 @@ class NodeReader:
         return node.value
 
     def names(self, node: Node, path: str, choices: Sequence[str]) -> tuple[str, ...]:
-        """A non-empty list of distinct names from `choices`."""
+        """A non-empty list of distinct names from `choices` (if the reader collects, the good ones)."""
         items = self.sequence(node, path, f"names from {', '.join(choices)}")
         if not items:
             self.fail(node, path, f"must not be empty; choose from {', '.join(choices)}")
         out: list[str] = []
         for i, item in enumerate(items):
-            name = self.string(item, join(path, i), choices)
+            name = self.attempt(None, self.string, item, join(path, i), choices)
             if name in out:
-                self.fail(item, join(path, i), f"{name!r} is listed twice")
-            out.append(name)
+                self.note(item, join(path, i), f"{name!r} is listed twice")
+            elif name is not None:
+                out.append(name)
         return tuple(out)
 
     def vector(
@@ -182,33 +269,37 @@ class NodeReader:
         strict: bool = False,
         unit: bool = False,
         high: float | None = None,
+        limits: Limits | None = None,
+        min_norm: float = 1e-9,
     ) -> tuple[float, ...]:
+        """n finite numbers, each in `limits` (default: low, strict, high); with unit, scaled to length 1
+        (the length must be at least min_norm)."""
+        lim = limits if limits is not None else Limits(low, high, strict)
         items = self.sequence(node, path, f"{n} numbers")
         if len(items) != n:
             self.fail(node, path, f"expected {n} numbers, got {len(items)}")
-        v = tuple(self.number(x, join(path, i), low, strict, high) for i, x in enumerate(items))
-        if unit:
-            norm = math.sqrt(sum(x * x for x in v))
-            if norm < 1e-9:
-                self.fail(node, path, "must be a non-zero vector")
+        noted = len(self.problems)
+        v = tuple(self.attempt(0.0, self.within, x, join(path, i), lim) for i, x in enumerate(items))
+        if unit and len(self.problems) == noted:
+            norm = math.hypot(*v)  # neither overflows nor underflows, unlike sqrt(sum(x*x))
+            if norm < min_norm:
+                self.fail(
+                    node, path, f"must be a non-zero vector (length >= {min_norm:g}), got length {norm:g}"
+                )
             v = tuple(x / norm for x in v)
         return v
 
-    def overrides(
-        self,
-        node: Node,
-        path: str,
-        base: Any,  # a dataclass instance
-        strict: Any,
-        high: float | None = None,
-    ) -> Any:
-        """replace(base, ...) with values shaped like base's fields, all >= 0 (> 0 if strict(name)), <= high."""
+    def overrides(self, node: Node, path: str, base: Any, limits: Callable[[str], Limits]) -> Any:
+        """replace(base, ...) (base: a dataclass instance) with values shaped like base's fields, each
+        number in limits(field name)."""
         names = [f.name for f in fields(base)]
         changes: dict[str, Any] = {}
         for key, v in self.mapping(node, path, names).items():
             default = getattr(base, key)
             if isinstance(default, tuple):
-                changes[key] = self.vector(v, join(path, key), len(default), 0.0, strict(key), high=high)
+                changes[key] = self.attempt(
+                    default, self.vector, v, join(path, key), len(default), limits=limits(key)
+                )
             else:
-                changes[key] = self.number(v, join(path, key), 0.0, strict(key), high)
+                changes[key] = self.attempt(default, self.within, v, join(path, key), limits(key))
         return replace(base, **changes)

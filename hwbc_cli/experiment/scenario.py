@@ -1,70 +1,109 @@
 """Scenario files: YAML -> frozen dataclasses, validated strictly at the edge.
 
-Schema (keys marked * are required; every other key is optional; unknown keys are errors)::
+Schema (keys marked * are required; every other key is optional; unknown keys are errors). Every number
+has a physical range, given here and in `LIMITS` (why each bound: below)::
 
     name*: com_step                 # results/<name>/: a letter or _, then letters, digits, _ or -
     paper: "Fig. 3 (simulation)"    # free text, default ""
     description: ...                # free text, default ""
     robot*: toro                    # a folder <robots_dir>/<robot>/ holding robot.yaml (`hwbc run --robot` replaces it)
     variants: [int_over_com, com_over_int, hro]   # distinct names of params.VARIANTS, default all
-    settle_time: 2.0                # s >= 0, default 2.0: standing before t = 0; references captured then
-    duration*: 8.0                  # s > 0 after t = 0
+    settle_time: 2.0                # 0 <= s <= 3600, default 2.0: standing before t = 0; references captured then
+    duration*: 8.0                  # 0 < s <= 3600 after t = 0
     evaluate*: [hand_r_pos_err]     # distinct names of quantities.QUANTITIES
-    steady_state_window: 1.0        # s, 0 < window <= duration, default 1.0
+    steady_state_window: 1.0        # 0 < s <= duration, default 1.0
     references:                     # keys: com or an interaction role of the robot (robot.yaml `frames`)
       <frame>: {position: TRAJ, orientation: TRAJ}  # each default {kind: constant}
     loads:                          # static masses (plant/disturbances.StaticLoad); the plant feels them, the controller not
-      - {frame*: hand_r, mass*: 5.0, onset: 1.0}    # a role, contact, site or body of the robot; kg > 0; s >= 0, default 0
+      - {frame*: hand_r, mass*: 5.0, onset: 1.0}    # a role, contact, site or body of the robot;
+                                                    # 0 < kg <= 200; 0 <= s < duration, default 0
     controller:                     # overrides of params.ControllerParams (defaults: the robot's, else Table II)
       com_damping_z: damped         # params.COM_DAMPING_Z
       qp_backend: qpoases           # params.QP_BACKENDS
       friction: pyramid             # params.FRICTION_MODELS
       soft_order: [pose, int, com]  # a permutation of params.SOFT_TASKS
-      soft_weight_base: 1.0e4       # > 0, <= 1e6 (the weights are its powers)
+      soft_weight_base: 1.0e4       # 1e-6 .. 1e6 (the weights are base, base·1e2, base·1e4)
       posture_damping_reg: 0.1      # 0 .. 10; 0 = the paper's exact projection of the posture damping
       gains: {K_c: [1500, 1500, 3000], K_pose: 10}  # fields of params.Gains, 3-lists or scalars as there;
-                                                    # stiffness > 0, damping (D_*, B_*) >= 0, all <= 1e6
-      contact: {f_min: 50, mu: 0.4, Q_diag: [6 numbers]}  # f_min >= 0, mu > 0 (on every contact; default: the
-                                                          # robot's per contact), Q_diag > 0
+                                                    # stiffness 0 < x <= 1e6, damping (D_*, B_*) 0 .. 1e6
+      contact: {f_min: 50, mu: 0.4, Q_diag: [6 numbers]}  # on every contact (default: the robot's per
+                                    # contact): f_min 0 .. 1962 N, 0 < mu <= 10; Q_diag 1e-6 .. 1e6
     claims:                         # what the paper says, checked by `hwbc compare` (results/claims.py)
       - text*: "CoM-over-Int best in CoM position error"   # the paper's words
         quantity*: com_pos_err      # one of `evaluate`
         statistic*: rms             # peak | rms | steady_state
         subject*: [com_over_int]    # ratio = max(stat of subject) / min(stat of others); variants listed above
         others*: [hro, int_over_com]
-        bounds*: [0, 1.0]           # holds if low <= ratio <= high (0 <= low <= high)
+        bounds*: [0, 1.0]           # holds if low <= ratio <= high (0 <= low <= high <= 1000)
     plant:                          # plant/params.PlantParams: MuJoCo-only, unknown to the controller; all off by default
-      joint_damping: 0.0            # N·m·s/rad >= 0 on every actuated joint (viscous)
-      joint_friction: 0.0           # N·m >= 0 (Coulomb: MuJoCo frictionloss)
-      joint_armature: 0.0           # kg·m² >= 0 added on every actuated joint
+      joint_damping: 0.0            # 0 .. 1000 N·m·s/rad on every actuated joint (viscous)
+      joint_friction: 0.0           # 0 .. 1000 N·m (Coulomb: MuJoCo frictionloss)
+      joint_armature: 0.0           # 0 .. 100 kg·m² added on every actuated joint
       model_error: {seed: 0, mass: 0.05, com: 0.005, inertia: 0.05, bodies: {torso: 1.1}}
-                                    # relative std, m, relative std (per body, seeded); bodies: name -> factor > 0
-      torque: {lag: 0.002, delay: 1, noise: 0.1, seed: 0}   # s, control periods, N·m std
+                                    # relative std 0 .. 1, m 0 .. 1, relative std 0 .. 1 (per body, seeded);
+                                    # bodies: name -> factor 0.1 .. 10
+      torque: {lag: 0.002, delay: 1, noise: 0.1, seed: 0}   # 0 .. 0.1 s, 0 .. 100 control periods, 0 .. 1000 N·m std
       sensing: {q_noise: 1.0e-4, v_noise: 1.0e-3, q_quantum: 0, v_quantum: 0, base_noise: 1.0e-3, delay: 1, seed: 0}
-                                    # rad, rad/s, rad, rad/s, rad (std per axis), control periods
+                                    # std 0 .. pi rad, std 0 .. 100 rad/s, 0 (off) or 1e-9 .. pi rad,
+                                    # 0 or 1e-9 .. 100 rad/s, std 0 .. pi rad per axis, 0 .. 100 control periods
+                                    # seeds (model_error, torque, sensing): whole numbers 0 .. 2**32 - 1
 
 TRAJ, an offset from the pose captured at t = 0 (trajectories.py turns it into a function of time)::
 
     {kind: constant}
-    {kind: step, time*: 1.0, offset*: [0, 0, 0.05]}             # position [m]
-    {kind: step, time*: 1.0, axis*: [1, 0, 0], angle_deg*: 10}  # orientation (world-frame axis)
-    {kind: ramped_sine, direction*: [0, 0, 1], amplitude*: 0.25, frequency*: 0.6,     # position [m]
+    {kind: step, time*: 1.0, offset*: [0, 0, 0.05]}             # position [m], each -2 .. 2
+    {kind: step, time*: 1.0, axis*: [1, 0, 0], angle_deg*: 10}  # orientation (world-frame axis), -180 .. 180
+    {kind: ramped_sine, direction*: [0, 0, 1], amplitude*: 0.25, frequency*: 0.6,     # position, 0 < m <= 2
      ramp_up*: 5, hold*: 5, ramp_down*: 5, start: 0.5, phase_deg: 0}
-    {kind: ramped_sine, axis*: [1, 0, 0], amplitude_deg*: 12, ...same timing keys...}  # orientation
+    {kind: ramped_sine, axis*: [1, 0, 0], amplitude_deg*: 12, ...same timing keys...}  # 0 < deg <= 180
 
-Times (time, start, onset) are >= 0 and before `duration`; amplitudes and frequency > 0; ramp_up, hold,
-ramp_down >= 0 with a positive sum; axis and direction are non-zero and normalised here. Numbers must be
-finite; integers are accepted for floats, and a plain 1e-3 (a string to YAML 1.1) is read as a number.
-Every problem is a ScenarioError ``file:line: field.path: what is wrong (what is allowed)``.
+Times (time, start, onset) are >= 0 and before `duration`; 0 < frequency <= 50 Hz; ramp_up, hold,
+ramp_down 0 .. 3600 s with a positive sum; phase_deg -360 .. 360; axis and direction have components
+-1000 .. 1000 and a length >= 1e-6, and are normalised here. Numbers must be finite; integers are
+accepted for floats, and a plain 1e-3 (a string to YAML 1.1) is read as a number.
+
+Why the bounds (a number outside is a typo or a unit mix-up, not an experiment; inside them the run's
+arithmetic stays finite, checked with the extreme values at the boundaries):
+
+- times <= 3600 s: an hour of simulated time is 3.6 million control ticks (hours of wall time, GBs of
+  time series); the paper's runs last < 20 s. 1e308 s used to overflow the tick count.
+- lengths <= 2 m: a humanoid's reach (TORO is 1.74 m tall); an offset of 1e300 m overflowed numpy.
+- angles <= 180 deg: every rotation about an axis is one of at most half a turn; phases a full turn.
+- frequency <= 50 Hz: at least 20 control ticks (1 kHz) per period, far below Nyquist (500 Hz), and
+  far above the tasks' bandwidth (K_c 1500 N/m on 76 kg: 0.7 Hz); a faster sine only makes it fall.
+- load mass <= 200 kg: robot.yaml does not state the robot's mass (the engines compute it), so a fixed
+  bound: more than twice TORO's 76.4 kg, more than any humanoid carries. f_min <= 200 kg · g = 1962 N
+  for the same reason (a contact cannot be made to press more than such a weight).
+- mu <= 10: dry friction is below ~1.5 (rubber on concrete ~1); at 10 the friction limit never binds.
+- gains <= 1e6 (a larger one is a typo); the QP weights Q_diag and soft_weight_base within 1e-6 .. 1e6:
+  the QP is scaled by their square roots (Q_diag 5e-324 made TORO fall standing still).
+- joint damping <= 1000 N·m·s/rad, friction and torque noise <= 1000 N·m: more than any humanoid joint's
+  torque (TORO: at most 176 N·m); armature <= 100 kg·m²: more than the whole robot's inertia about its
+  feet (~76 kg·m² for TORO).
+- model error: relative std up to 100 %, CoM offsets up to 1 m (outside any link); body factors
+  0.1 .. 10, the same 10 % floor as the random masses.
+- torque lag <= 0.1 s: a torque loop slower than 1.6 Hz is no torque control; delays <= 100 control
+  periods (0.1 s): no balance controller survives more.
+- sensing: angle noise up to half a turn, velocity noise and quanta up to 100 rad/s (faster than any
+  joint moves); a quantum is 0 (off) or >= 1e-9, finer than any encoder (5e-324 overflowed q / quantum).
+- seeds: 32-bit whole numbers (numpy takes any; 32 bits are plenty and portable).
+- claim bounds <= 1000: a ratio of two statistics of the same robot; wider says nothing a run can test.
+
+Every problem is a ScenarioError ``file:line: field.path: what is wrong (what is allowed)``, e.g.
+``s.yaml:5: duration: 1e+06 must be <= 3600 (0 < duration <= 3600 s; at most an hour: ...)``. The
+reader collects: a bad value is noted and the rest of the file still checked, so one ScenarioError lists
+every problem of a file, one per line, in file order (only a file that cannot be read or parsed, or is
+not a mapping, stops at its first problem).
 """
 
 from __future__ import annotations
 
+import math
 import re
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from yaml.nodes import MappingNode, Node, ScalarNode
 
@@ -79,13 +118,111 @@ from hwbc_cli.control.params import (
 from hwbc_cli.control.variants import VARIANTS
 from hwbc_cli.errors import ModelError, ScenarioError
 from hwbc_cli.experiment.quantities import QUANTITIES
-from hwbc_cli.model.spec import RobotSpec, load_spec, robots_dir
+from hwbc_cli.model.constants import CONTROL_DT, GRAVITY
+from hwbc_cli.model.spec import ROLES, RobotSpec, load_spec, robots_dir
 from hwbc_cli.plant.disturbances import StaticLoad
 from hwbc_cli.plant.params import ModelMismatch, PlantParams, Sensing, TorqueInterface
-from hwbc_cli.yamlnodes import NodeReader, compose_file, join, show
+from hwbc_cli.yamlnodes import Limits, NodeReader, compose_file, field_name, join, show
 
 MAX_BYTES = 1_000_000
-MAX_GAIN = 1.0e6  # a gain (or soft-constraint weight base) above this is a typo, not an experiment
+# The bounds of the numbers (the module docstring says why each).
+MAX_DURATION = 3600.0  # s: settle_time, duration and every time of a scenario
+MAX_REACH = 2.0  # m: position offsets and amplitudes
+MAX_FREQUENCY = 50.0  # Hz
+MAX_MASS = 200.0  # kg: a load; MAX_MASS · g bounds f_min
+MAX_FORCE = MAX_MASS * GRAVITY  # N
+MAX_GAIN = 1.0e6  # a gain or QP weight above this is a typo, not an experiment
+MIN_WEIGHT = 1.0e-6  # the smallest QP weight (Q_diag, soft_weight_base)
+MAX_JOINT_TORQUE = 1000.0  # N·m: joint friction, torque noise
+MAX_DELAY = 100  # control periods (0.1 s at 1 kHz)
+MAX_SEED = 2**32 - 1
+MAX_RATIO = 1000.0  # claims: the bounds of a ratio of two statistics
+MIN_QUANTUM = 1e-9  # rad, rad/s: a quantization step that is not 0 (off)
+MIN_DIRECTION_NORM = 1e-6  # the length of an axis or direction before it is normalised
+_HOUR = f"at most an hour: {MAX_DURATION / CONTROL_DT / 1e6:g} million control ticks"
+_BEFORE_END = "and before the end (duration)"
+_REACH = "a humanoid's reach"
+_TORQUE = "more than any humanoid joint's torque (TORO: at most 176 N·m)"
+_GAIN = "a larger gain is a typo, not an experiment"
+_WEIGHT = "the QP is scaled by the square roots of its weights"
+_TURN = "std; an angle beyond half a turn is no measurement"
+_FAST = "faster than any joint moves"
+# The range of every number a scenario reads, by key: a field path, or a name several fields share.
+LIMITS: dict[str, Limits] = {
+    "duration": Limits(0.0, MAX_DURATION, strict=True, unit="s", why=_HOUR),
+    "settle_time": Limits(0.0, MAX_DURATION, unit="s", why=_HOUR),
+    "steady_state_window": Limits(0.0, MAX_DURATION, strict=True, unit="s", why="and <= duration"),
+    "time": Limits(0.0, MAX_DURATION, unit="s", why=_BEFORE_END),
+    "start": Limits(0.0, MAX_DURATION, unit="s", why=_BEFORE_END),
+    "ramp_up": Limits(0.0, MAX_DURATION, unit="s", why=_HOUR),
+    "hold": Limits(0.0, MAX_DURATION, unit="s", why=_HOUR),
+    "ramp_down": Limits(0.0, MAX_DURATION, unit="s", why=_HOUR),
+    "offset": Limits(-MAX_REACH, MAX_REACH, unit="m", why=_REACH),
+    "amplitude": Limits(0.0, MAX_REACH, strict=True, unit="m", why=_REACH),
+    "angle_deg": Limits(
+        -180.0, 180.0, unit="deg", why="any rotation about an axis is one of half a turn at most"
+    ),
+    "amplitude_deg": Limits(0.0, 180.0, strict=True, unit="deg", why="half a turn"),
+    "phase_deg": Limits(-360.0, 360.0, unit="deg", why="a full turn either way"),
+    "frequency": Limits(
+        0.0,
+        MAX_FREQUENCY,
+        strict=True,
+        unit="Hz",
+        why="20 control ticks per period; far above the tasks' bandwidth",
+    ),
+    "axis": Limits(-1000.0, 1000.0, why="only the direction counts"),
+    "direction": Limits(-1000.0, 1000.0, why="only the direction counts"),
+    "loads.mass": Limits(
+        0.0,
+        MAX_MASS,
+        strict=True,
+        unit="kg",
+        why="more than twice TORO's 76.4 kg, more than a humanoid holds",
+    ),
+    "loads.onset": Limits(0.0, MAX_DURATION, unit="s", why=_BEFORE_END),
+    "controller.soft_weight_base": Limits(
+        MIN_WEIGHT, MAX_GAIN, why="the soft weights are base, base·1e2, base·1e4; " + _WEIGHT
+    ),
+    "controller.posture_damping_reg": Limits(0.0, 10.0, why="0 is the paper's exact projection"),
+    "stiffness": Limits(0.0, MAX_GAIN, strict=True, unit="N/m or N·m/rad", why=_GAIN),
+    "damping": Limits(0.0, MAX_GAIN, unit="N·s/m or N·m·s/rad", why=_GAIN),
+    "controller.contact.f_min": Limits(
+        0.0, MAX_FORCE, unit="N", why=f"the weight of {MAX_MASS:g} kg; no contact of a humanoid presses more"
+    ),
+    "controller.contact.mu": Limits(
+        0.0, 10.0, strict=True, why="dry friction is below ~1.5; at 10 the friction limit never binds"
+    ),
+    "controller.contact.Q_diag": Limits(MIN_WEIGHT, MAX_GAIN, why=_WEIGHT),
+    "plant.joint_damping": Limits(0.0, 1000.0, unit="N·m·s/rad", why="at 1 rad/s " + _TORQUE),
+    "plant.joint_friction": Limits(0.0, MAX_JOINT_TORQUE, unit="N·m", why=_TORQUE),
+    "plant.joint_armature": Limits(
+        0.0, 100.0, unit="kg·m²", why="more than the whole robot's inertia about its feet (TORO: ~76 kg·m²)"
+    ),
+    "plant.model_error.mass": Limits(0.0, 1.0, why="a relative std: 100 %"),
+    "plant.model_error.com": Limits(0.0, 1.0, unit="m", why="std; a CoM a metre off is outside any link"),
+    "plant.model_error.inertia": Limits(0.0, 1.0, why="a relative std: 100 %"),
+    "plant.model_error.bodies": Limits(
+        0.1, 10.0, why="a factor; the random masses stop at 10 % of nominal too"
+    ),
+    "plant.torque.lag": Limits(
+        0.0, 0.1, unit="s", why="a torque loop of less than 1.6 Hz bandwidth is no torque control"
+    ),
+    "plant.torque.noise": Limits(0.0, MAX_JOINT_TORQUE, unit="N·m", why="std; " + _TORQUE),
+    "plant.sensing.q_noise": Limits(0.0, math.pi, unit="rad", why=_TURN),
+    "plant.sensing.v_noise": Limits(0.0, 100.0, unit="rad/s", why="std; " + _FAST),
+    "plant.sensing.q_quantum": Limits(0.0, math.pi, unit="rad", why="0 is off; half a turn"),
+    "plant.sensing.v_quantum": Limits(0.0, 100.0, unit="rad/s", why="0 is off; " + _FAST),
+    "plant.sensing.base_noise": Limits(0.0, math.pi, unit="rad", why=_TURN + " (per axis)"),
+    "delay": Limits(
+        0,
+        MAX_DELAY,
+        unit="control periods",
+        why=f"{MAX_DELAY * CONTROL_DT:g} s; no balance controller survives more",
+    ),
+    "seed": Limits(0, MAX_SEED, why="a 32-bit seed"),
+    "bounds": Limits(0.0, MAX_RATIO, why="a ratio of two statistics; wider says nothing a run can test"),
+}
 DEFAULT_SETTLE_TIME = 2.0
 DEFAULT_STEADY_STATE_WINDOW = 1.0
 TRAJECTORY_KINDS = ("constant", "step", "ramped_sine")
@@ -119,6 +256,8 @@ _TRAJ_KEYS = {
     ("ramped_sine", True): (("axis", "amplitude_deg", *_SINE_TIMING), ("start", "phase_deg")),
 }
 _NAME_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_-]{0,63}\Z")
+T = TypeVar("T")
+D = TypeVar("D")  # a placeholder's type
 
 Vec3 = tuple[float, float, float]
 
@@ -243,24 +382,29 @@ def load_scenarios(
     paths: Iterable[str | Path], robots: str | Path | None = None, robot: str | None = None
 ) -> list[Scenario]:
     """Files as given, a directory as every *.yaml and *.yml in it (sorted); names must be unique
-    across the batch."""
-    files: list[Path] = []
-    for p in map(Path, paths):
-        if p.is_dir():
-            found = sorted([*p.glob("*.yaml"), *p.glob("*.yml")])
-            if not found:
-                raise ScenarioError(f"{p}: directory holds no *.yaml or *.yml scenario files")
-            files += found
-        else:
-            files.append(p)
+    across the batch. Every problem of every file is reported: one ScenarioError, in file order."""
+    problems: list[str] = []
     scenarios: list[Scenario] = []
     seen: dict[str, Path] = {}
-    for f in files:
-        s = load_scenario(f, robots, robot)
-        if s.name in seen:
-            raise ScenarioError(f"{f}: name: {s.name!r} is also the name of {seen[s.name]} (results collide)")
-        seen[s.name] = f
-        scenarios.append(s)
+    for p in map(Path, paths):
+        files = [p]
+        if p.is_dir():
+            files = sorted([*p.glob("*.yaml"), *p.glob("*.yml")])
+            if not files:
+                problems.append(f"{p}: directory holds no *.yaml or *.yml scenario files")
+        for f in files:
+            try:
+                s = load_scenario(f, robots, robot)
+            except ScenarioError as e:
+                problems += e.problems
+                continue
+            if s.name in seen:
+                problems.append(f"{f}: name: {s.name!r} is also the name of {seen[s.name]} (results collide)")
+                continue
+            seen[s.name] = f
+            scenarios.append(s)
+    if problems:
+        raise ScenarioError(*problems)
     return scenarios
 
 
@@ -275,85 +419,124 @@ def _plain(v: Any) -> Any:
 
 
 class _Reader(NodeReader):
-    """Walks the composed node tree of a scenario file; every node keeps its line for the error message."""
+    """Walks the composed node tree of a scenario file; every node keeps its line for the error message.
+    It collects: a bad value is noted and a placeholder stands in, so every section is still checked."""
+
+    collect = True
 
     def __init__(self, file: str, robots_dir: Path, robot: str | None = None) -> None:
         super().__init__(file)
         self.robots_dir = robots_dir
         self.robot_override = robot
 
+    def num(self, node: Node, path: str, key: str) -> float:
+        """A number in LIMITS[key]; `key` names the range (plant.torque.lag), `path` the field."""
+        return self.within(node, path, LIMITS[key])
+
+    def opt(
+        self, top: dict[str, Node], key: str, default: D, read: Callable[..., T], *args: Any, **kwargs: Any
+    ) -> T | D:
+        """read(top[key], *args, **kwargs) if the key is there (default if not, or if it is bad)."""
+        return self.attempt(default, read, top[key], *args, **kwargs) if key in top else default
+
     # -- sections ------------------------------------------------------------------------------------------
     def scenario(self, root: Node, path: Path) -> Scenario:
         top = self.mapping(root, "", _TOP_KEYS, required=("name", "robot", "duration", "evaluate"))
-        name = self.string(top["name"], "name")
-        if not _NAME_RE.match(name):
-            self.fail(
-                top["name"],
-                "name",
-                f"{name[:40]!r} is not a simple identifier (a letter or _, then "
-                "letters, digits, _ or -; at most 64 characters)",
-            )
-        spec = self.robot_spec(top["robot"])
-        hands = tuple(spec.frames)
-        duration = self.number(top["duration"], "duration", 0.0, strict=True)
-        window = DEFAULT_STEADY_STATE_WINDOW
-        if "steady_state_window" in top:
-            window = self.number(top["steady_state_window"], "steady_state_window", 0.0, strict=True)
-        if window > duration:
-            self.fail(
+        name = self.opt(top, "name", None, self.scenario_name)
+        spec = self.opt(top, "robot", None, self.robot_spec)
+        duration = self.opt(top, "duration", None, self.num, "duration", "duration")
+        window = self.opt(
+            top, "steady_state_window", DEFAULT_STEADY_STATE_WINDOW,
+            self.num, "steady_state_window", "steady_state_window",
+        )  # fmt: skip
+        if duration is not None and window > duration:
+            self.note(
                 top.get("steady_state_window", top["duration"]),
                 "steady_state_window",
                 f"{window:g} s is longer than the duration {duration:g} s",
             )
-        variants = self.names(top["variants"], "variants", VARIANTS) if "variants" in top else VARIANTS
-        evaluate = self.names(top["evaluate"], "evaluate", tuple(QUANTITIES))
-        frames = ("com", *hands)
-        refs = {f: Reference() for f in frames}
-        if "references" in top:
-            for frame, node in self.mapping(top["references"], "references", frames, what="frame").items():
-                p = join("references", frame)
-                entry = self.mapping(node, p, ("position", "orientation"))
-                refs[frame] = Reference(
-                    *(
-                        self.trajectory(entry[k], join(p, k), k == "orientation", duration)
-                        if k in entry
-                        else TrajectorySpec()
-                        for k in ("position", "orientation")
-                    )
-                )
+        variants = self.opt(top, "variants", VARIANTS, self.names, "variants", VARIANTS)
+        noted = len(self.problems)
+        evaluate = self.opt(top, "evaluate", (), self.names, "evaluate", tuple(QUANTITIES))
+        known = evaluate if len(self.problems) == noted else tuple(QUANTITIES)  # for the claims' check
+        refs = {f: Reference() for f in ("com", *(spec.frames if spec is not None else ROLES))}
+        refs.update(self.opt(top, "references", {}, self.references, tuple(refs), duration))
+        paper = self.opt(top, "paper", "", self.string, "paper")
+        description = self.opt(top, "description", "", self.string, "description")
+        settle_time = self.opt(
+            top, "settle_time", DEFAULT_SETTLE_TIME, self.num, "settle_time", "settle_time"
+        )
+        loads = self.opt(top, "loads", (), self.loads, spec, duration)
+        params = self.attempt(ControllerParams(), self.controller, top.get("controller"), spec)
+        plant = self.opt(top, "plant", PlantParams(), self.plant, spec)
+        claims = self.opt(top, "claims", (), self.claims, known)
+        self.raise_problems()
+        assert name is not None and spec is not None and duration is not None  # else a problem was noted
         return Scenario(
             path=path,
             name=name,
-            paper=self.string(top["paper"], "paper") if "paper" in top else "",
-            description=self.string(top["description"], "description") if "description" in top else "",
+            paper=paper,
+            description=description,
             robot=spec.name,
             variants=variants,
-            settle_time=(
-                self.number(top["settle_time"], "settle_time", 0.0)
-                if "settle_time" in top
-                else DEFAULT_SETTLE_TIME
-            ),
+            settle_time=settle_time,
             duration=duration,
             evaluate=evaluate,
             steady_state_window=window,
             references=refs,
-            loads=self.loads(top["loads"], spec, duration) if "loads" in top else (),
-            params=self.controller(top.get("controller"), spec),
-            plant=self.plant(top["plant"], spec) if "plant" in top else PlantParams(),
+            loads=loads,
+            params=params,
+            plant=plant,
             robot_digest=spec.digest,
-            claims=self.claims(top["claims"], evaluate) if "claims" in top else (),
+            claims=claims,
         )
 
+    def scenario_name(self, node: Node) -> str:
+        name = self.string(node, "name")
+        if not _NAME_RE.match(name):
+            self.fail(
+                node,
+                "name",
+                f"{name[:40]!r} is not a simple identifier (a letter or _, then "
+                "letters, digits, _ or -; at most 64 characters)",
+            )
+        return name
+
     def robot_spec(self, node: Node) -> RobotSpec:
-        """The spec of the file's robot, or of the --robot override (checked as if the file named it)."""
+        """The spec of the file's robot, or of the --robot override (checked as if the file named it),
+        with its gains checked against control.params.Gains."""
         name = self.string(node, "robot") if self.robot_override is None else self.robot_override
         where = "robot" if self.robot_override is None else f"robot (--robot {self.robot_override})"
         try:
-            return load_spec(name, self.robots_dir)
+            spec = load_spec(name, self.robots_dir)
+            for_robot(spec)
+            return spec
         except ModelError as e:
-            self.fail(node, where, str(e))
+            *first, last = e.problems or ("",)
+            for problem in first:
+                self.note(node, where, problem)
+            self.fail(node, where, last)
 
-    def trajectory(self, node: Node, path: str, rotational: bool, duration: float) -> TrajectorySpec:
+    def references(self, node: Node, frames: tuple[str, ...], duration: float | None) -> dict[str, Reference]:
+        out = {}
+        for frame, v in self.mapping(node, "references", frames, what="frame").items():
+            out[frame] = self.attempt(Reference(), self.reference, v, join("references", frame), duration)
+        return out
+
+    def reference(self, node: Node, path: str, duration: float | None) -> Reference:
+        entry = self.mapping(node, path, ("position", "orientation"))
+        return Reference(
+            *(
+                self.attempt(
+                    TrajectorySpec(), self.trajectory, entry[k], join(path, k), k == "orientation", duration
+                )
+                if k in entry
+                else TrajectorySpec()
+                for k in ("position", "orientation")
+            )
+        )
+
+    def trajectory(self, node: Node, path: str, rotational: bool, duration: float | None) -> TrajectorySpec:
         kinds = ", ".join(TRAJECTORY_KINDS)
         if not isinstance(node, MappingNode):
             self.fail(node, path, f"expected a mapping with kind: {kinds}; got {show(node)}")
@@ -364,43 +547,50 @@ class _Reader(NodeReader):
         required, optional = _TRAJ_KEYS[(kind, rotational)]
         entries = self.mapping(node, path, ("kind", *required, *optional), required)
         values: dict[str, Any] = {"start": 0.0, "phase_deg": 0.0} if kind == "ramped_sine" else {}
+        noted = len(self.problems)
         for key, v in entries.items():
-            p = join(path, key)
-            if key in ("time", "start"):
-                values[key] = self.number(v, p, 0.0)
-                if values[key] >= duration:
-                    self.fail(v, p, f"{values[key]:g} s is not before the end ({duration:g} s)")
-            elif key in ("axis", "direction"):
-                values[key] = self.vector(v, p, 3, unit=True)
-            elif key == "offset":
-                values[key] = self.vector(v, p, 3)
-            elif key in ("angle_deg", "phase_deg"):
-                values[key] = self.number(v, p)
-            elif key in ("amplitude", "amplitude_deg", "frequency"):
-                values[key] = self.number(v, p, 0.0, strict=True)
-            elif key in ("ramp_up", "hold", "ramp_down"):
-                values[key] = self.number(v, p, 0.0)
+            if key != "kind":
+                values[key] = self.attempt(None, self.trajectory_value, v, join(path, key), key, duration)
+        if len(self.problems) > noted or any(values.get(k) is None for k in required):
+            return TrajectorySpec()  # a placeholder: the problems are noted
         if kind == "ramped_sine" and values["ramp_up"] + values["hold"] + values["ramp_down"] <= 0.0:
             self.fail(node, path, "ramp_up + hold + ramp_down must be > 0")
         return TrajectorySpec(kind=kind, **values)
 
-    def loads(self, node: Node, spec: RobotSpec, duration: float) -> tuple[StaticLoad, ...]:
+    def trajectory_value(self, node: Node, path: str, key: str, duration: float | None) -> Any:
+        if key in ("axis", "direction"):
+            return self.vector(node, path, 3, unit=True, limits=LIMITS[key], min_norm=MIN_DIRECTION_NORM)
+        if key == "offset":
+            return self.vector(node, path, 3, limits=LIMITS[key])
+        value = self.num(node, path, key)
+        if key in ("time", "start"):
+            self.before_end(node, path, value, duration)
+        return value
+
+    def before_end(self, node: Node, path: str, t: float, duration: float | None) -> None:
+        """A time of the scenario (a step, a sine's start, a load's onset) lies before its end."""
+        if duration is not None and t >= duration:
+            self.fail(node, path, f"{t:g} s is not before the end ({duration:g} s)")
+
+    def loads(self, node: Node, spec: RobotSpec | None, duration: float | None) -> tuple[StaticLoad, ...]:
         out = []
         for i, item in enumerate(self.sequence(node, "loads", "{frame, mass, onset} mappings")):
-            p = join("loads", i)
-            entry = self.mapping(item, p, ("frame", "mass", "onset"), ("frame", "mass"))
-            po = join(p, "onset")
-            onset = self.number(entry["onset"], po, 0.0) if "onset" in entry else 0.0
-            if onset >= duration:
-                self.fail(entry["onset"], po, f"{onset:g} s is not before the end ({duration:g} s)")
-            out.append(
-                StaticLoad(
-                    target=self.load_target(entry["frame"], join(p, "frame"), spec),
-                    mass=self.number(entry["mass"], join(p, "mass"), 0.0, strict=True),
-                    onset=onset,
-                )
-            )
+            load = self.attempt(None, self.load, item, join("loads", i), spec, duration)
+            if load is not None:
+                out.append(load)
         return tuple(out)
+
+    def load(
+        self, node: Node, path: str, spec: RobotSpec | None, duration: float | None
+    ) -> StaticLoad | None:
+        entry = self.mapping(node, path, ("frame", "mass", "onset"), ("frame", "mass"))
+        po = join(path, "onset")
+        onset = self.opt(entry, "onset", 0.0, self.num, po, "loads.onset")
+        if "onset" in entry:
+            self.attempt(None, self.before_end, entry["onset"], po, onset, duration)
+        target = self.opt(entry, "frame", None, self.load_target, join(path, "frame"), spec)
+        mass = self.opt(entry, "mass", None, self.num, join(path, "mass"), "loads.mass")
+        return StaticLoad(target, mass, onset) if target is not None and mass is not None else None
 
     def claims(self, node: Node, evaluate: tuple[str, ...]) -> tuple[Claim, ...]:
         """A claim may name variants the file does not run (then `hwbc compare` says `not run`)."""
@@ -408,70 +598,105 @@ class _Reader(NodeReader):
         for i, item in enumerate(
             self.sequence(node, "claims", f"mappings with keys {', '.join(_CLAIM_KEYS)}")
         ):
-            p = join("claims", i)
-            e = self.mapping(item, p, _CLAIM_KEYS, _CLAIM_KEYS)
-            low, high = self.vector(e["bounds"], join(p, "bounds"), 2, 0.0)
-            if low > high:
-                self.fail(e["bounds"], join(p, "bounds"), f"low {low:g} is above high {high:g}")
-            out.append(
-                Claim(
-                    text=self.string(e["text"], join(p, "text")),
-                    quantity=self.string(e["quantity"], join(p, "quantity"), evaluate),
-                    statistic=self.string(e["statistic"], join(p, "statistic"), STATISTICS),
-                    subject=self.names(e["subject"], join(p, "subject"), VARIANTS),
-                    others=self.names(e["others"], join(p, "others"), VARIANTS),
-                    low=low,
-                    high=high,
-                )
-            )
+            claim = self.attempt(None, self.claim, item, join("claims", i), evaluate)
+            if claim is not None:
+                out.append(claim)
         return tuple(out)
 
-    def plant(self, node: Node, spec: RobotSpec) -> PlantParams:
+    def claim(self, node: Node, p: str, evaluate: tuple[str, ...]) -> Claim | None:
+        e = self.mapping(node, p, _CLAIM_KEYS, _CLAIM_KEYS)
+        noted = len(self.problems)
+        bounds = self.opt(e, "bounds", (0.0, 0.0), self.vector, join(p, "bounds"), 2, limits=LIMITS["bounds"])
+        low, high = bounds
+        if len(self.problems) == noted and low > high:
+            self.note(e["bounds"], join(p, "bounds"), f"low {low:g} is above high {high:g}")
+        claim = Claim(
+            text=self.opt(e, "text", "", self.string, join(p, "text")),
+            quantity=self.opt(e, "quantity", "", self.string, join(p, "quantity"), evaluate),
+            statistic=self.opt(e, "statistic", "", self.string, join(p, "statistic"), STATISTICS),
+            subject=self.opt(e, "subject", (), self.names, join(p, "subject"), VARIANTS),
+            others=self.opt(e, "others", (), self.names, join(p, "others"), VARIANTS),
+            low=low,
+            high=high,
+        )
+        return claim if len(self.problems) == noted else None
+
+    def plant(self, node: Node, spec: RobotSpec | None) -> PlantParams:
         sections: dict[str, Any] = {
             "model_error": ModelMismatch(),
             "torque": TorqueInterface(),
             "sensing": Sensing(),
         }
         base = PlantParams()
-        keys = [f.name for f in fields(base)]
         changes: dict[str, Any] = {}
-        for key, v in self.mapping(node, "plant", keys).items():
+        for key, v in self.mapping(node, "plant", [f.name for f in fields(base)]).items():
             p = join("plant", key)
-            if key not in sections:
-                changes[key] = self.number(v, p, 0.0)
-                continue
-            sub = self.mapping(v, p, [f.name for f in fields(sections[key])])
-            values: dict[str, Any] = {}
-            for k, x in sub.items():
-                if k in ("seed", "delay"):
-                    values[k] = self.integer(x, join(p, k))
-                elif k == "bodies":
-                    values[k] = self.body_factors(x, join(p, k), spec)
-                else:
-                    values[k] = self.number(x, join(p, k), 0.0, high=1.0 if key == "model_error" else None)
-            changes[key] = replace(sections[key], **values)
+            if key in sections:
+                changes[key] = self.attempt(sections[key], self.plant_section, v, p, sections[key], spec)
+            else:
+                changes[key] = self.attempt(getattr(base, key), self.num, v, p, p)
         return replace(base, **changes)
 
-    def integer(self, node: Node, path: str) -> int:
-        value = self.number(node, path, 0.0)
-        if value != int(value) or value > 1_000_000:
-            self.fail(node, path, f"{value:g} must be a whole number from 0 to 1000000")
+    def plant_section(self, node: Node, path: str, default: Any, spec: RobotSpec | None) -> Any:
+        """plant.model_error, plant.torque or plant.sensing: `default` with the file's values."""
+        values: dict[str, Any] = {}
+        for k, x in self.mapping(node, path, [f.name for f in fields(default)]).items():
+            p = join(path, k)
+            if k in ("seed", "delay"):
+                values[k] = self.attempt(getattr(default, k), self.integer, x, p, LIMITS[k])
+            elif k == "bodies":
+                values[k] = self.attempt({}, self.body_factors, x, p, spec)
+            else:
+                values[k] = self.attempt(getattr(default, k), self.plant_number, x, p)
+        return replace(default, **values)
+
+    def plant_number(self, node: Node, path: str) -> float:
+        value = self.num(node, path, path)
+        if path.endswith("_quantum") and 0.0 < value < MIN_QUANTUM:
+            lim = LIMITS[path]
+            self.fail(
+                node,
+                path,
+                f"{value:g} must be 0 (off) or >= {MIN_QUANTUM:g} "
+                f"({MIN_QUANTUM:g} <= {field_name(path)} <= {lim.high:g} {lim.unit}; {lim.why})",
+            )
+        return value
+
+    def integer(self, node: Node, path: str, limits: Limits) -> int:
+        value = self.within(node, path, limits)
+        if value != int(value):
+            self.fail(node, path, f"{value:g} must be a whole number ({limits.describe(field_name(path))})")
         return int(value)
 
-    def body_factors(self, node: Node, path: str, spec: RobotSpec) -> dict[str, float]:
-        bodies = spec.mjcf_names["body"]
+    def mjcf_names(self, node: Node, path: str, spec: RobotSpec) -> dict[str, tuple[str, ...]]:
+        try:
+            return spec.mjcf_names
+        except ModelError as e:
+            self.fail(node, path, str(e))
+
+    def body_factors(self, node: Node, path: str, spec: RobotSpec | None) -> dict[str, float]:
         if not isinstance(node, MappingNode):
             self.fail(node, path, "expected a mapping body name: factor")
-        return {
-            name: self.number(x, join(path, name), 0.0, strict=True, high=10.0)
-            for name, x in self.mapping(node, path, bodies, what="body of robot " + spec.name).items()
-        }
+        if spec is None:  # the robot is bad (noted): check the factors only
+            bodies: tuple[str, ...] = tuple(str(k.value) for k, _ in node.value)
+        else:
+            bodies = self.mjcf_names(node, path, spec)["body"]
+        what = "body of robot " + (spec.name if spec is not None else "?")
+        out = {}
+        for name, x in self.mapping(node, path, bodies, what=what).items():
+            factor = self.attempt(None, self.num, x, join(path, name), "plant.model_error.bodies")
+            if factor is not None:
+                out[name] = factor
+        return out
 
-    def load_target(self, node: Node, path: str, spec: RobotSpec) -> str:
+    def load_target(self, node: Node, path: str, spec: RobotSpec | None) -> str:
         """A role or contact name of the robot, or a site or body of its robot file."""
         target = self.string(node, path)
+        if spec is None:  # the robot is bad (noted)
+            return target
         named = (*spec.frames, *spec.contacts.names)
-        if target not in named and target not in spec.mjcf_names["site"] + spec.mjcf_names["body"]:
+        names = self.mjcf_names(node, path, spec)
+        if target not in named and target not in names["site"] + names["body"]:
             self.fail(
                 node,
                 path,
@@ -479,36 +704,38 @@ class _Reader(NodeReader):
             )
         return target
 
-    def controller(self, node: Node | None, spec: RobotSpec) -> ControllerParams:
+    def controller(self, node: Node | None, spec: RobotSpec | None) -> ControllerParams:
         """The robot's defaults (control.params.for_robot) with the file's `controller` overrides."""
-        defaults = for_robot(spec)
+        defaults = for_robot(spec) if spec is not None else ControllerParams()
         if node is None:
             return defaults
         keys = (*_CHOICES, "soft_order", "soft_weight_base", "posture_damping_reg", "gains", "contact")
+        noted = len(self.problems)
         entries = self.mapping(node, "controller", keys)
         changes: dict[str, Any] = {}
         for key, v in entries.items():
-            p = join("controller", key)
-            if key in _CHOICES:
-                changes[key] = self.string(v, p, _CHOICES[key])
-            elif key == "soft_order":
-                changes[key] = self.names(v, p, SOFT_TASKS)
-                if len(changes[key]) != len(SOFT_TASKS):
-                    self.fail(v, p, f"must list each of {', '.join(SOFT_TASKS)} exactly once")
-            elif key == "soft_weight_base":
-                changes[key] = self.number(v, p, 0.0, strict=True, high=MAX_GAIN)
-            elif key == "posture_damping_reg":
-                changes[key] = self.number(v, p, 0.0, high=10.0)
-            elif key == "gains":  # damping (D_*, B_*) may be zero, stiffness must be positive
-                strict = lambda f: not f.startswith(("D_", "B_"))  # noqa: E731
-                changes[key] = self.overrides(v, p, defaults.gains, strict, high=MAX_GAIN)
-            elif key == "contact":
-                changes[key] = self.overrides(v, p, defaults.contact, lambda f: f != "f_min")
+            changes[key] = self.attempt(getattr(defaults, key), self.controller_value, v, key, defaults)
         params = replace(defaults, **changes)
-        if params.friction == "cone" and params.qp_backend != "clarabel":
+        if len(self.problems) == noted and params.friction == "cone" and params.qp_backend != "clarabel":
             self.fail(
                 entries["friction"], "controller.friction",
                 f"'cone' (the exact friction cone, a second-order cone) needs qp_backend: clarabel, "
                 f"not {params.qp_backend} (or use friction: pyramid)",
             )  # fmt: skip
         return params
+
+    def controller_value(self, v: Node, key: str, defaults: ControllerParams) -> Any:
+        p = join("controller", key)
+        if key in _CHOICES:
+            return self.string(v, p, _CHOICES[key])
+        if key == "soft_order":
+            order = self.names(v, p, SOFT_TASKS)
+            if len(order) != len(SOFT_TASKS):
+                self.fail(v, p, f"must list each of {', '.join(SOFT_TASKS)} exactly once")
+            return order
+        if key == "gains":  # damping (D_*, B_*) may be zero, stiffness must be positive
+            damping = lambda f: LIMITS["damping" if f.startswith(("D_", "B_")) else "stiffness"]  # noqa: E731
+            return self.overrides(v, p, defaults.gains, damping)
+        if key == "contact":
+            return self.overrides(v, p, defaults.contact, lambda f: LIMITS[join(p, f)])
+        return self.num(v, p, p)  # soft_weight_base, posture_damping_reg
