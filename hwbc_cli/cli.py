@@ -106,10 +106,12 @@ def list_robots(
 ) -> None:
     """List the robots with their actuated joints, mass and height."""
     _logging(debug)
-    from hwbc_cli.model.robot import available_robots, load_robot, robots_dir, straight_height
+    from hwbc_cli.control.params import for_robot
+    from hwbc_cli.model.robot import load_robot, robots_dir, straight_height
+    from hwbc_cli.model.spec import robot_folders
 
     root = robots or robots_dir()
-    names = available_robots(root)
+    names = robot_folders(root)  # every folder, so that one without robot.yaml is reported, not skipped
     if not names:
         raise _bad_input(HwbcError(f"no robots in {root} (a robot is a folder with robot.yaml)"), debug)
     table = Table(title=f"robots in {root}")
@@ -118,6 +120,7 @@ def list_robots(
     for name in names:
         try:
             robot = load_robot(name, root)
+            for_robot(robot.spec)  # the robot's gains are checked where they are defined
         except HwbcError as exc:
             raise _bad_input(exc, debug) from None
         top = straight_height(robot)
@@ -126,12 +129,18 @@ def list_robots(
 
 
 def _load(paths: list[Path], debug: bool, robot: str | None = None) -> list[Scenario]:
+    """The scenarios, and each distinct robot of theirs loaded once (engines included), so that a
+    broken robot is bad input here rather than a failed run later."""
     from hwbc_cli.experiment.scenario import load_scenarios
+    from hwbc_cli.model.robot import load_robot, robots_dir
 
     try:
-        return load_scenarios(paths, robot=robot)
+        loaded = load_scenarios(paths, robot=robot)
+        for name in dict.fromkeys(s.robot for s in loaded):
+            load_robot(name, robots_dir())
     except HwbcError as exc:
         raise _bad_input(exc, debug) from None
+    return loaded
 
 
 @app.command()

@@ -17,7 +17,7 @@ import pinocchio as pin
 
 from hwbc_cli.errors import ModelError
 from hwbc_cli.model.contacts import ContactSet
-from hwbc_cli.model.spec import RobotSpec, available_robots, load_spec, robots_dir
+from hwbc_cli.model.spec import RobotSpec, available_robots, check_mjcf_names, load_spec, robots_dir
 from hwbc_cli.model.state import StateMap
 
 __all__ = ["Robot", "available_robots", "load_robot", "robots_dir", "straight_height"]
@@ -63,15 +63,23 @@ class Robot:
 
 
 def load_robot(name: str, root: Path | None = None) -> Robot:
-    """Load robots/<name>/. Unknown robot, frame or joint names are errors that list what exists."""
+    """Load robots/<name>/. Unknown robot, frame or joint names are errors that list what exists;
+    every problem of the folder is a one-line ModelError naming robot.yaml's file:line and field."""
     spec = load_spec(name, root)
+    check_mjcf_names(spec)  # the names first: their messages are clearer than the engines'
     model = _controller_model(spec)
-    mj_model = mujoco.MjModel.from_xml_path(str(spec.scene_file))
-    state_map = StateMap.build(model, mj_model)
+    mj_model = _scene_model(spec)
+    try:
+        state_map = StateMap.build(model, mj_model)
+    except ModelError as exc:
+        raise ModelError(f"{spec.where('scene_file')}: {spec.scene_file.name}: {exc}") from None
     frames = {c.name: (c.frame, f"contacts.{c.name}.frame") for c in spec.contacts}
     frames |= {role: (site, f"frames.{role}") for role, site in spec.frames.items()}
     frame_ids, site_ids = _frames(spec, model, mj_model, frames)
-    q = _standing(spec, model, state_map.joint_names, [frame_ids[c] for c in spec.contacts.names])
+    q_range = _joint_ranges(mj_model, state_map.joint_names)
+    q = _standing(spec, model, state_map.joint_names, [frame_ids[c] for c in spec.contacts.names], q_range)
+    mass = float(pin.computeTotalMass(model))
+    _check_min_forces(spec, mass * float(np.linalg.norm(model.gravity.linear)))
     return Robot(
         spec=spec,
         model=model,
@@ -83,15 +91,45 @@ def load_robot(name: str, root: Path | None = None) -> Robot:
         frame_support=_support(model, list(frame_ids.values())),
         site_ids=site_ids,
         tau_max=_torque_limits(spec, state_map.joint_names),
-        q_range=_joint_ranges(mj_model, state_map.joint_names),
+        q_range=q_range,
         q_stand=q,
-        mass=float(pin.computeTotalMass(model)),
+        mass=mass,
     )
+
+
+def _one_line(exc: BaseException) -> str:
+    """An engine's (often multi-line) error message as one line."""
+    return "; ".join(line.strip() for line in str(exc).splitlines() if line.strip()) or type(exc).__name__
+
+
+def _scene_model(spec: RobotSpec) -> mujoco.MjModel:
+    try:
+        return mujoco.MjModel.from_xml_path(str(spec.scene_file))
+    except ValueError as exc:  # MuJoCo's parse and compile errors
+        raise ModelError(
+            f"{spec.where('scene_file')}: MuJoCo cannot load {spec.scene_file.name}: {_one_line(exc)}"
+        ) from None
+
+
+def _check_min_forces(spec: RobotSpec, weight: float) -> None:
+    """Standing, the contacts carry the weight: their minimum normal forces must add up to less."""
+    total = sum(c.f_min for c in spec.contacts)
+    if total >= weight:
+        worst = max(spec.contacts, key=lambda c: c.f_min)
+        raise ModelError(
+            f"{spec.where(f'contacts.{worst.name}.f_min')}: the contacts' f_min add up to {total:g} N, "
+            f"not less than the robot's weight {weight:.1f} N (they could never all be met standing)"
+        )
 
 
 def _controller_model(spec: RobotSpec) -> pin.Model:
     """The pinocchio model of the robot file with the locked joints fixed at their values."""
-    full = pin.buildModelFromMJCF(str(spec.robot_file))
+    try:
+        full = pin.buildModelFromMJCF(str(spec.robot_file))
+    except (RuntimeError, ValueError) as exc:
+        raise ModelError(
+            f"{spec.where('robot_file')}: pinocchio cannot load {spec.robot_file.name}: {_one_line(exc)}"
+        ) from None
     locked = spec.locked_joints
     for j in locked:
         if not full.existJointName(j):
@@ -136,7 +174,7 @@ def _joint_ranges(mj_model: mujoco.MjModel, names: tuple[str, ...]) -> np.ndarra
 
 
 def _standing(
-    spec: RobotSpec, model: pin.Model, names: tuple[str, ...], contact_frames: list[int]
+    spec: RobotSpec, model: pin.Model, names: tuple[str, ...], contact_frames: list[int], q_range: np.ndarray
 ) -> np.ndarray:
     """Pinocchio q of the standing posture with the contact frames (soles) at mean height z = 0."""
     posture = spec.standing_posture
@@ -145,6 +183,13 @@ def _standing(
         raise ModelError(
             f"{spec.where('standing_posture')}: unknown joints {bad} (joints: {', '.join(names)})"
         )
+    for j, value in posture.items():
+        lo, hi = q_range[names.index(j)]
+        if not lo <= value <= hi:
+            raise ModelError(
+                f"{spec.where(f'standing_posture.{j}')}: {value:g} rad is outside the joint's range "
+                f"[{lo:g}, {hi:g}] in {spec.robot_file.name}"
+            )
     q = pin.neutral(model)
     q[7:] = [posture.get(j, 0.0) for j in names]
     data = model.createData()

@@ -15,11 +15,17 @@ Schema (keys marked * are required; unknown keys are errors, every error is a Mo
     gains: {K_pose: 10}              # this robot's defaults instead of the paper's Table II
                                      # (names and shapes as control/params.Gains; checked there)
     locked_joints: {neck_z: 0.0}     # joints the controller model fixes at a value [rad]
-    torque_limits*: {r_hip_z: 130.0} # N·m > 0, one per actuated joint
+    torque_limits*: {r_hip_z: 130.0} # N·m > 0, one per actuated joint (every joint not locked)
     standing_posture: {r_knee_y: 1.0}  # rad; joints not named stand at 0
 
-The engine-level checks (frames and joints exist in the MJCF) happen in model/robot.py, and name
-the same file:line through `RobotSpec.where`.
+`load_spec` reads robot.yaml alone (the scenario reader uses it). `check_mjcf_names` checks the spec
+against the names in the robot file's XML (`RobotSpec.mjcf_names`, no engine): every frame and
+contact frame is a site, no two of them share a site; every joint named in `locked_joints`,
+`torque_limits` and `standing_posture` is a joint of the robot file, the torque limits name each
+joint that is not locked, exactly once; both XML files are well-formed. model/robot.py's
+`load_robot` calls it before it loads the engines, then checks what needs the compiled models (the
+scene loads and has a motor per joint, the posture is within the joint ranges, the minimum contact
+forces are below the weight), naming the same file:line through `RobotSpec.where`.
 """
 
 from __future__ import annotations
@@ -61,6 +67,15 @@ def available_robots(root: Path | None = None) -> list[str]:
     return sorted(p.parent.name for p in root.glob("*/robot.yaml"))
 
 
+def robot_folders(root: Path | None = None) -> list[str]:
+    """Every folder of the robots folder that should be a robot (hidden and _-prefixed ones, such
+    as __pycache__, excluded), with or without robot.yaml: `hwbc list` loads each one."""
+    root = root or robots_dir()
+    if not root.is_dir():
+        return []
+    return sorted(p.name for p in root.iterdir() if p.is_dir() and not p.name.startswith((".", "_")))
+
+
 @dataclass(frozen=True, eq=False)
 class RobotSpec:
     """robot.yaml, checked and typed. Joint-keyed tables keep the file's order."""
@@ -93,24 +108,50 @@ class RobotSpec:
 
     @cached_property
     def mjcf_names(self) -> dict[str, tuple[str, ...]]:
-        """Names of the robot file's sites and bodies (read from the XML, without an engine)."""
-        try:
-            root = ET.parse(self.robot_file).getroot()
-        except (OSError, ET.ParseError) as exc:
-            raise ModelError(f"{self.where('robot_file')}: cannot read {self.robot_file}: {exc}") from None
-        return {
-            kind: tuple(e.get("name", "") for e in root.iter(kind) if e.get("name"))
+        """Names of the robot file's sites, bodies and joints (read from the XML and the files it
+        includes, without an engine), in document order. "joint": the joints of the bodies that
+        are not free or ball joints (the ones pinocchio and the scene's motors address by name)."""
+        elements = _mjcf_elements(self.robot_file, self.where("robot_file"))
+        out = {
+            kind: tuple(e.get("name", "") for e in elements if e.tag == kind and e.get("name"))
             for kind in ("site", "body")
         }
+        out["joint"] = tuple(
+            name
+            for body in elements
+            if body.tag == "body"
+            for j in body.findall("joint")
+            if (name := j.get("name")) and j.get("type", "hinge") not in ("free", "ball")
+        )
+        return out
+
+
+def _mjcf_elements(path: Path, where: str, depth: int = 0) -> list[ET.Element]:
+    """Every element of the MJCF file `path` and of the files it <include>s (relative to its folder),
+    in document order; an unreadable or malformed file is a ModelError at `where`."""
+    try:
+        root = ET.parse(path).getroot()
+    except ET.ParseError as exc:
+        raise ModelError(f"{where}: {path.name} is not well-formed XML: {exc}") from None
+    except OSError as exc:
+        raise ModelError(f"{where}: cannot read {path}: {exc.strerror or exc}") from None
+    out: list[ET.Element] = []
+    for e in root.iter():
+        out.append(e)
+        if e.tag == "include" and e.get("file") and depth < 8:
+            out += _mjcf_elements(path.parent / str(e.get("file")), where, depth + 1)
+    return out
 
 
 def load_spec(name: str, root: Path | None = None) -> RobotSpec:
     """Parse robots/<name>/robot.yaml. An unknown robot is an error that lists the known ones."""
     root = root or robots_dir()
     path = root / name / "robot.yaml"
-    if not (_NAME_RE.match(name) and path.is_file()):
+    if not (_NAME_RE.match(name) and path.parent.is_dir()):
         known = ", ".join(available_robots(root)) or "none"
         raise ModelError(f"unknown robot '{name[:40]}' (robots in {root}: {known})")
+    if not path.exists():
+        raise ModelError(f"{path}: no such file (a robot folder holds its robot.yaml)")
     node = compose_file(path, str(path), MAX_BYTES, ModelError)
     if node is None:
         raise ModelError(f"{path}:1: (top level): the file is empty; expected keys {', '.join(_REQUIRED)}")
@@ -169,6 +210,8 @@ class _SpecReader(NodeReader):
             if not _NAME_RE.match(name):
                 self.fail(v, p, "a contact name is a letter or _, then letters, digits, _ or -")
             e = self.mapping(self._mark(v, p), p, ("frame", "x", "y", "mu", "f_min"), ("frame", "x", "y"))
+            for k, node_k in e.items():
+                self._mark(node_k, join(p, k))
             x, y = (self.vector(e[k], join(p, k), 2) for k in ("x", "y"))
             for k, (lo, hi) in (("x", x), ("y", y)):
                 if not lo < 0.0 < hi:
@@ -212,3 +255,57 @@ class _SpecReader(NodeReader):
             j: self.number(self._mark(v, join(key, j)), join(key, j), low, strict=low is not None)
             for j, v in self.mapping(node, key, names, what="joint").items()
         }
+
+
+def check_mjcf_names(spec: RobotSpec) -> None:
+    """The spec's site and joint names against the robot file's XML (no engine), and the scene file
+    is well-formed XML; a ModelError naming robot.yaml's file:line and field otherwise."""
+    names, file = spec.mjcf_names, spec.robot_file.name
+    _mjcf_elements(spec.scene_file, spec.where("scene_file"))
+    sites, joints = names["site"], names["joint"]
+    used: dict[str, str] = {}  # site → the field that claimed it first: contacts, then roles
+    claims = [(f"contacts.{c.name}.frame", c.frame) for c in spec.contacts]
+    claims += [(f"frames.{role}", site) for role, site in spec.frames.items()]
+    for path, site in claims:
+        if site not in sites:
+            hint = f"; '{site}' is a body: add a site to it" if site in names["body"] else ""
+            raise ModelError(f"{spec.where(path)}: no site '{site}' (sites: {', '.join(sites)}){hint}")
+        if site in used:
+            raise ModelError(
+                f"{spec.where(path)}: site '{site}' is already the frame of {used[site]}; "
+                "every role and contact needs a site of its own"
+            )
+        used[site] = path
+    known = ", ".join(joints)
+    for j in spec.locked_joints:
+        if j not in joints:
+            raise ModelError(
+                f"{spec.where(f'locked_joints.{j}')}: no joint '{j}' in {file} (joints: {known})"
+            )
+    for j in spec.torque_limits:
+        if j not in joints:
+            raise ModelError(
+                f"{spec.where(f'torque_limits.{j}')}: no joint '{j}' in {file} (joints: {known})"
+            )
+        if j in spec.locked_joints:
+            raise ModelError(
+                f"{spec.where(f'torque_limits.{j}')}: '{j}' is locked (locked_joints), so it has no torque limit"
+            )
+    actuated = [j for j in joints if j not in spec.locked_joints]
+    missing = [j for j in actuated if j not in spec.torque_limits]
+    if missing:
+        raise ModelError(
+            f"{spec.where('torque_limits')}: one limit per actuated joint; missing {missing} "
+            "(or lock them in locked_joints)"
+        )
+    unknown = [j for j in spec.standing_posture if j not in joints]
+    if unknown:
+        raise ModelError(
+            f"{spec.where('standing_posture')}: unknown joints {unknown} (joints: {', '.join(actuated)})"
+        )
+    locked = [j for j in spec.standing_posture if j in spec.locked_joints]
+    if locked:
+        raise ModelError(
+            f"{spec.where('standing_posture')}: locked joints {locked} stand at their locked_joints value; "
+            "remove them here"
+        )
