@@ -1,36 +1,501 @@
-"""`hwbc compare DIR`: the scenario × variant table and the paper's claims checked on it."""
+"""`hwbc compare DIR`: the scenario × variant table and the paper's claims checked on it.
+
+The results folder is checked whole before any verdict is computed (`load_results`): a damaged
+folder is an HwbcError with one line per problem, `PATH[:LINE]: what is wrong` (LINE counts the
+header of a summary.csv as line 1), never a verdict on damaged data. Checked: each summary.csv
+(bytes, header, every row's names, units, status and statistics, duplicates, completeness against
+the scenario's `evaluate`), the run.json of every run it includes (an object; its status, variant,
+scenario, claims and joint limits agree with the folder and the summary; one configuration per
+summary), and no symbolic link stands in for a scenario folder, summary, run folder or run.json.
+"""
 
 from __future__ import annotations
 
+import csv
+import io
 import json
+import math
+import os
+import re
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 
 from hwbc_cli.control.variants import VARIANTS
 from hwbc_cli.errors import HwbcError
+from hwbc_cli.experiment.quantities import QUANTITIES
 from hwbc_cli.experiment.scenario import Claim
 from hwbc_cli.results.claims import Verdict, evaluate_all
+from hwbc_cli.results.metrics import RUN_COLUMNS, SUMMARY_COLUMNS
 
 STATS = ("peak", "rms", "steady_state")
+COLUMNS = SUMMARY_COLUMNS + RUN_COLUMNS  # a summary.csv has exactly these, in any order
+# A run's status (store.RunRecord), in summary.csv and run.json; `running`: begun, no outcome yet.
+STATUSES = ("ok", "fell", "interrupted", "error", "running")
+CLAIM_KEYS = ("text", "quantity", "statistic", "subject", "others", "bounds")  # Claim.to_dict
+MAX_BYTES = 10_000_000  # a summary.csv or run.json hwbc writes is a few kB
+MAX_PER_FILE = 10  # problems listed per file; the rest are counted
+_ORDER_RTOL = 1e-6  # rms <= peak and steady_state <= peak, up to the 9 digits summary.csv keeps
+_NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
+_NAN = ("nan", "+nan", "-nan")
+_INF = ("inf", "+inf", "-inf", "infinity", "+infinity", "-infinity")
+_STALE = "the summary is stale (rerun `hwbc run` for this scenario)"
+
+
+class _Problems:
+    """The problems found so far, `PATH[:LINE]: what is wrong`, grouped by file."""
+
+    def __init__(self) -> None:
+        self._by_file: dict[str, list[str]] = {}
+
+    def add(self, path: Path, what: str, line: int | None = None) -> None:
+        where = f"{path}:{line}" if line is not None else str(path)
+        self._by_file.setdefault(str(path), []).append(f"{where}: {what}")
+
+    def count(self, path: Path) -> int:
+        return len(self._by_file.get(str(path), ()))
+
+    def lines(self) -> list[str]:
+        out: list[str] = []
+        for path, items in self._by_file.items():
+            out += items[:MAX_PER_FILE]
+            if len(items) > MAX_PER_FILE:
+                more = len(items) - MAX_PER_FILE
+                out.append(
+                    f"{path}: {more} more problem{'s' if more > 1 else ''} (the first {MAX_PER_FILE} shown)"
+                )
+        return out
+
+
+@dataclass
+class _Row:
+    line: int
+    cells: dict[str, str]
+    stats: dict[str, float]
+
+
+@dataclass
+class _Run:
+    path: Path
+    status: str | None = None  # None: missing or invalid (reported)
+    touched: str | None = None  # joint limits as summary.csv writes them ("+"-joined)
+    scenario_hash: str | None = None
+    evaluate: tuple[str, ...] | None = None
+    claims: tuple[Claim, ...] | None = None
 
 
 def load_results(folder: Path) -> tuple[pd.DataFrame, dict[str, tuple[Claim, ...]]]:
     """All DIR/<scenario>/summary.csv stacked, and each scenario's claims, read from the resolved
-    scenario in the run.json of a run its summary includes."""
-    files = sorted(folder.glob("*/summary.csv"))
-    if not files:
-        raise HwbcError(f"{folder}: no <scenario>/summary.csv found (run `hwbc run` first)")
-    summary = pd.concat([pd.read_csv(f) for f in files], ignore_index=True)
-    if "joint_limits" in summary:  # an empty cell is "no joint at a limit", not a missing value
-        summary["joint_limits"] = summary["joint_limits"].astype(object).fillna("")
+    scenario in the run.json of the runs its summary includes. Raises HwbcError with one argument
+    (one line) per problem if anything in the folder is damaged or inconsistent."""
+    problems = _Problems()
+    frames: list[pd.DataFrame] = []
     claims: dict[str, tuple[Claim, ...]] = {}
-    for scenario, grp in summary.groupby("scenario", sort=False):
-        run_json = folder / str(scenario) / str(grp["variant"].iloc[0]) / "run.json"
-        if run_json.is_file():
-            resolved = json.loads(run_json.read_text()).get("scenario", {})
-            claims[str(scenario)] = tuple(Claim.from_dict(c) for c in resolved.get("claims", []))
-    return summary, claims
+    try:
+        entries = sorted(folder.iterdir())
+    except OSError as exc:
+        raise HwbcError(f"{folder}: cannot list the folder ({exc.strerror or exc})") from None
+    found = False
+    for sdir in entries:
+        summary = sdir / "summary.csv"
+        try:
+            if not sdir.is_dir() or not (summary.exists() or summary.is_symlink()):
+                continue
+            found = True
+            if sdir.is_symlink():
+                why = (
+                    "compare refuses an alias of a scenario folder (it would read it twice or from elsewhere)"
+                )
+                problems.add(sdir, f"a symbolic link to {_target(sdir)}; {why} (remove the link)")
+                continue
+            loaded = _load_scenario(sdir, problems)
+        except OSError as exc:  # a folder or file that cannot be inspected (permissions, removed meanwhile)
+            problems.add(sdir, f"cannot read ({exc.strerror or exc})")
+            continue
+        if loaded is not None:
+            frames.append(loaded[0])
+            claims[sdir.name] = loaded[1]
+    if not found:
+        raise HwbcError(f"{folder}: no <scenario>/summary.csv found (run `hwbc run` first)")
+    if problems.lines():
+        raise HwbcError(*problems.lines())
+    return pd.concat(frames, ignore_index=True), claims
+
+
+def _load_scenario(sdir: Path, problems: _Problems) -> tuple[pd.DataFrame, tuple[Claim, ...]] | None:
+    """One scenario folder's summary (as a frame) and claims, or None (its problems recorded)."""
+    path = sdir / "summary.csv"
+    header, rows = _summary_rows(path, sdir.name, problems)
+    clean = problems.count(path) == 0
+    variants = list(dict.fromkeys(r.cells["variant"] for r in rows))
+    runs = {v: _read_run(sdir, v, problems) for v in variants}
+    for v, run in runs.items():
+        _agree(run, [r for r in rows if r.cells["variant"] == v], problems)
+    _one_configuration(list(runs.values()), problems)
+    first = runs[variants[0]] if variants else None
+    if clean and first is not None and first.evaluate is not None:
+        _complete(path, rows, variants, first.evaluate, problems)
+    if header is None or not clean or first is None or first.claims is None:
+        return None
+    records = [{**r.cells, **r.stats} for r in rows]
+    return pd.DataFrame(records, columns=header), first.claims
+
+
+def _target(link: Path) -> str:
+    target = Path(os.path.realpath(link))
+    return f"{target}" + ("" if target.exists() else " (which does not exist)")
+
+
+def _read_text(path: Path, problems: _Problems, what: str) -> str | None:
+    """The text of a regular file, or None (the problem recorded). what: why a link is refused."""
+    if path.is_symlink():
+        problems.add(path, f"a symbolic link to {_target(path)}; {what} (remove the link)")
+        return None
+    if path.is_dir():
+        problems.add(path, "a folder, not a file")
+        return None
+    if not path.is_file():
+        problems.add(path, "not a regular file")
+        return None
+    size = path.stat().st_size
+    if size > MAX_BYTES:
+        problems.add(path, f"{size} bytes: far too large for this file (hwbc writes a few kB)")
+        return None
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        problems.add(path, f"cannot read ({exc.strerror or exc})")
+        return None
+    if not data:
+        problems.add(path, "empty file (0 bytes)")
+        return None
+    if b"\0" in data:
+        problems.add(path, "binary data, not text")
+        return None
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        problems.add(path, f"not UTF-8 text (byte {exc.start}: {data[exc.start : exc.start + 1]!r})")
+        return None
+
+
+def _show(value: Any) -> str:
+    """A value as a message quotes it: repr of a string, JSON otherwise; at most 40 characters."""
+    text = repr(value) if isinstance(value, str) else json.dumps(value, default=str)
+    return text if len(text) <= 40 else text[:36] + ("...'" if isinstance(value, str) else "...")
+
+
+def _names(names: list[str]) -> str:
+    return ", ".join(c if re.fullmatch(r"[\w.-]+", c) else _show(c) for c in names)
+
+
+def _summary_rows(path: Path, scenario: str, problems: _Problems) -> tuple[list[str] | None, list[_Row]]:
+    """summary.csv's header (None if unusable) and its valid rows; the problems recorded."""
+    text = _read_text(path, problems, "a summary.csv is the file `hwbc run` wrote in its scenario folder")
+    if text is None:
+        return None, []
+    records: list[tuple[int, list[str]]] = []
+    reader = csv.reader(io.StringIO(text, newline=""))
+    try:
+        records = [(reader.line_num, cells) for cells in reader if cells]  # blank lines skipped
+    except csv.Error as exc:
+        problems.add(path, f"not CSV ({exc})", reader.line_num)
+        return None, []
+    if records and not text.endswith(("\n", "\r")):  # hwbc writes whole lines
+        line, _ = records.pop()
+        problems.add(
+            path,
+            "the last line is cut short (no line end): a truncated copy? (hwbc writes whole lines)",
+            line,
+        )
+    if not records:
+        if not problems.count(path):
+            problems.add(path, "no header (only blank lines)")
+        return None, []
+    (hline, header), body = records[0], records[1:]
+    for c in dict.fromkeys(c for c in header if header.count(c) > 1):
+        problems.add(path, f"column {_names([c])} appears twice", hline)
+    missing = [c for c in COLUMNS if c not in header]
+    unknown = [c for c in dict.fromkeys(header) if c not in COLUMNS]
+    s = "s" if len(missing) > 1 else ""
+    if missing:
+        problems.add(
+            path, f"missing column{s} {_names(missing)} (a summary.csv has {', '.join(COLUMNS)})", hline
+        )
+    if unknown:
+        shown = _names(unknown[:5]) + (f" and {len(unknown) - 5} more" if len(unknown) > 5 else "")
+        s = "s" if len(unknown) > 1 else ""
+        problems.add(path, f"unknown column{s} {shown} (a summary.csv has {', '.join(COLUMNS)})", hline)
+    if problems.count(path):
+        return None, []
+    if not body:
+        problems.add(path, "no rows (only the header)")
+        return header, []
+    rows: list[_Row] = []
+    seen: dict[tuple[str, str], int] = {}
+    for line, cells in body:
+        if len(cells) != len(header):
+            problems.add(path, f"{len(cells)} fields, the header has {len(header)}", line)
+            continue
+        rec = dict(zip(header, cells, strict=True))
+        stats, wrong = _check_row(rec, scenario)
+        for what in wrong:
+            problems.add(path, what, line)
+        if wrong:
+            continue
+        key = (rec["variant"], rec["quantity"])
+        if key in seen:
+            problems.add(path, f"duplicate of line {seen[key]} ({key[0]} {key[1]})", line)
+            continue
+        seen[key] = line
+        rows.append(_Row(line, rec, stats))
+    return header, rows
+
+
+def _number(raw: str) -> float | None:
+    """A statistic's cell as pandas reads summary.csv (empty: NaN), or None if it is no number."""
+    text = raw.strip()
+    if text == "" or text.lower() in _NAN:
+        return math.nan
+    if text.lower() in _INF:
+        return -math.inf if text.startswith("-") else math.inf
+    return float(text) if _NUMBER.fullmatch(text) else None
+
+
+def _check_row(rec: dict[str, str], scenario: str) -> tuple[dict[str, float], list[str]]:
+    """A row's statistics and what is wrong with it."""
+    wrong = []
+    if rec["scenario"] != scenario:
+        wrong.append(f"scenario {_show(rec['scenario'])}, but the row is in the folder {scenario}")
+    if rec["variant"] not in VARIANTS:
+        wrong.append(f"variant {_show(rec['variant'])} is not one of {', '.join(VARIANTS)}")
+    q, unit = rec["quantity"], rec["unit"]
+    if q not in QUANTITIES:
+        wrong.append(f"quantity {_show(q)} is not one of {', '.join(QUANTITIES)}")
+    elif unit != QUANTITIES[q]:
+        wrong.append(f"unit {_show(unit)} of {q} is not {QUANTITIES[q]}")
+    status = rec["status"]
+    if status not in STATUSES:
+        wrong.append(f"status {_show(status)} is not one of {', '.join(STATUSES)}")
+    stats: dict[str, float] = {}
+    for col in STATS:
+        raw, x = rec[col], _number(rec[col])
+        if x is None:
+            wrong.append(f"{col} {_show(raw)} is not a number")
+        elif math.isnan(x):
+            if status == "ok":  # a run that ended ok has samples after t = 0, so every statistic
+                wrong.append(f"{col} is {'empty' if not raw.strip() else 'NaN'}, but the run ended ok")
+        elif math.isinf(x):
+            wrong.append(f"{col} {_show(raw)} is not finite")
+        elif x < 0:
+            wrong.append(f"{col} {x:g} is negative (errors are magnitudes, >= 0)")
+        stats[col] = math.nan if x is None else x
+    if not wrong and all(math.isfinite(x) for x in stats.values()):
+        for col, why in (("rms", "an rms"), ("steady_state", "a mean of |e|")):
+            if stats[col] > stats["peak"] * (1 + _ORDER_RTOL):
+                wrong.append(
+                    f"{col} {stats[col]:g} exceeds peak {stats['peak']:g} ({why} is at most the peak)"
+                )
+    return stats, wrong
+
+
+def _complete(
+    path: Path, rows: list[_Row], variants: list[str], evaluate: tuple[str, ...], problems: _Problems
+) -> None:
+    """Every variant of the summary has one row per quantity the scenario evaluates, and no other."""
+    for v in variants:
+        have = {r.cells["quantity"]: r.line for r in rows if r.cells["variant"] == v}
+        for q in evaluate:
+            if q not in have:
+                what = f"no row for {v} {q} (the scenario evaluates {', '.join(evaluate)})"
+                problems.add(path, f"{what}: a truncated or edited summary?")
+        for q, line in have.items():
+            if q not in evaluate:
+                problems.add(
+                    path, f"{q}: the scenario does not evaluate it (run.json: {', '.join(evaluate)})", line
+                )
+
+
+def _kind(x: Any) -> str:
+    """What a JSON value is, for a message."""
+    if isinstance(x, bool) or x is None:
+        return json.dumps(x)
+    if isinstance(x, dict):
+        return "an object"
+    if isinstance(x, list):
+        return "a list"
+    return "a string" if isinstance(x, str) else "a number"
+
+
+def _read_run(sdir: Path, variant: str, problems: _Problems) -> _Run:
+    """The run.json of a run the summary includes, checked on its own."""
+    vdir = sdir / variant
+    run = _Run(vdir / "run.json")
+    if vdir.is_symlink():
+        problems.add(
+            vdir, f"a symbolic link to {_target(vdir)}; a run's files are in its own folder (remove the link)"
+        )
+        return run
+    if not (run.path.exists() or run.path.is_symlink()):
+        problems.add(run.path, f"missing (summary.csv has rows of {variant})")
+        return run
+    text = _read_text(run.path, problems, "a run's files are in its own folder")
+    if text is None:
+        return run
+    try:
+        info = json.loads(text)
+    except json.JSONDecodeError as exc:
+        problems.add(run.path, f"not valid JSON ({exc.msg} at line {exc.lineno} column {exc.colno})")
+        return run
+    except (ValueError, RecursionError) as exc:  # an integer of 5000 digits, lists nested 10^5 deep
+        problems.add(run.path, f"not valid JSON ({type(exc).__name__}: {str(exc)[:80]})")
+        return run
+    if not isinstance(info, dict):
+        problems.add(run.path, f"not a JSON object but {_kind(info)}")
+        return run
+
+    def bad(what: str) -> None:
+        problems.add(run.path, what)
+
+    missing = [k for k in ("status", "variant", "scenario_hash", "scenario") if k not in info]
+    if missing:
+        bad(f"missing key{'s' if len(missing) > 1 else ''} {', '.join(missing)}")
+    status = info.get("status")
+    if "status" in info and status not in STATUSES:
+        bad(f"status {_show(status)} is not one of {', '.join(STATUSES)}")
+    elif isinstance(status, str):
+        run.status = status
+    if "variant" in info and info["variant"] != variant:
+        bad(f"variant {_show(info['variant'])}, but the file is in the folder {variant}")
+    h = info.get("scenario_hash")
+    if "scenario_hash" in info and not isinstance(h, str):
+        bad(f"scenario_hash: expected a string, got {_kind(h)}")
+    elif isinstance(h, str):
+        run.scenario_hash = h
+    limits = info.get("joint_limits", {})
+    touched = limits.get("touched", {}) if isinstance(limits, dict) else None
+    if not isinstance(touched, dict):
+        bad("joint_limits.touched: expected an object (joint: when and how long)")
+    else:
+        run.touched = "+".join(touched)
+    scenario = info.get("scenario")
+    if "scenario" in info and not isinstance(scenario, dict):
+        bad(f"scenario: expected an object (the resolved scenario), got {_kind(scenario)}")
+    elif isinstance(scenario, dict):
+        _read_scenario(scenario, sdir.name, run, bad)
+    return run
+
+
+def _read_scenario(scenario: dict[str, Any], name: str, run: _Run, bad: Any) -> None:
+    """run.json's resolved scenario: its name, `evaluate` and claims."""
+    missing = [k for k in ("name", "evaluate", "claims") if k not in scenario]
+    if missing:
+        bad(f"missing key{'s' if len(missing) > 1 else ''} {', '.join('scenario.' + k for k in missing)}")
+    if "name" in scenario and scenario["name"] != name:
+        bad(f"scenario.name {_show(scenario['name'])}, but the file is in the folder {name}")
+    evaluate = scenario.get("evaluate")
+    if "evaluate" in scenario:
+        if (
+            isinstance(evaluate, list)
+            and evaluate
+            and all(isinstance(q, str) and q in QUANTITIES for q in evaluate)
+            and len(set(evaluate)) == len(evaluate)
+        ):
+            run.evaluate = tuple(evaluate)
+        else:
+            bad(f"scenario.evaluate: expected a list of distinct quantities, got {_show(evaluate)}")
+    items = scenario.get("claims")
+    if "claims" not in scenario:
+        return
+    if not isinstance(items, list):
+        bad(f"scenario.claims: expected a list of claims, got {_kind(items)}")
+        return
+    claims = []
+    for i, item in enumerate(items):
+        what = _claim_problem(item)
+        if what is not None:
+            where, why = what
+            bad(f"scenario.claims[{i}]{where}: {why}")
+        else:
+            claims.append(Claim.from_dict(item))
+    if len(claims) == len(items):
+        run.claims = tuple(claims)
+
+
+def _claim_problem(item: Any) -> tuple[str, str] | None:
+    """(field path below the claim, what is wrong) for a claim run.json cannot hold, else None: the
+    rules of a scenario file's `claims` (experiment/scenario.py), except that a claim may name any
+    known quantity (one the scenario does not evaluate is `not run`)."""
+    if not isinstance(item, dict):
+        return "", f"expected an object with keys {', '.join(CLAIM_KEYS)}, got {_kind(item)}"
+    missing = [k for k in CLAIM_KEYS if k not in item]
+    if missing:
+        return "", f"missing key{'s' if len(missing) > 1 else ''} {', '.join(missing)}"
+    unknown = [k for k in item if k not in CLAIM_KEYS]
+    if unknown:
+        return "", f"unknown key{'s' if len(unknown) > 1 else ''} {_names([str(k) for k in unknown])}"
+    if not isinstance(item["text"], str):
+        return ".text", f"expected a string, got {_kind(item['text'])}"
+    for key, choices in (("quantity", tuple(QUANTITIES)), ("statistic", STATS)):
+        if item[key] not in choices:
+            return f".{key}", f"{_show(item[key])} is not one of {', '.join(choices)}"
+    for key in ("subject", "others"):
+        names = item[key]
+        if not isinstance(names, list) or not names:
+            return (
+                f".{key}",
+                f"expected a non-empty list of variants ({', '.join(VARIANTS)}), got {_show(names)}",
+            )
+        for k, v in enumerate(names):
+            if v not in VARIANTS:
+                return f".{key}[{k}]", f"{_show(v)} is not one of {', '.join(VARIANTS)}"
+            if v in names[:k]:
+                return f".{key}[{k}]", f"{v} is listed twice"
+    bounds = item["bounds"]
+    if not (
+        isinstance(bounds, list)
+        and len(bounds) == 2
+        and all(isinstance(b, int | float) and not isinstance(b, bool) for b in bounds)
+    ):
+        return ".bounds", f"expected 2 numbers [low, high], got {_show(bounds)}"
+    low, high = bounds
+    if not all(abs(b) < 1e300 and math.isfinite(b) and b >= 0 for b in bounds):  # 10**400: no float
+        return ".bounds", f"{_show(bounds)}: both must be finite and >= 0 (bounds of a ratio)"
+    if low > high:
+        return ".bounds", f"low {low:g} is above high {high:g}"
+    return None
+
+
+def _agree(run: _Run, rows: list[_Row], problems: _Problems) -> None:
+    """summary.csv's status and joint limits of a run are its run.json's (else the summary is stale).
+    A run.json still `running` whose process is gone is summarized as `interrupted` (store.run_status)."""
+    if not rows:
+        return
+    said = sorted({r.cells["status"] for r in rows})
+    ok = {run.status, "interrupted"} if run.status == "running" else {run.status}
+    if run.status is not None and not set(said) <= ok:
+        problems.add(run.path, f"status {run.status}, but summary.csv says {'/'.join(said)}: {_STALE}")
+    limits = sorted({r.cells["joint_limits"] for r in rows})
+    if run.touched is not None and limits != [run.touched]:
+        shown = "/".join(x or "none" for x in limits)
+        what = f"joint limits touched: {run.touched or 'none'}, but summary.csv says {shown}"
+        problems.add(run.path, f"{what}: {_STALE}")
+
+
+def _one_configuration(runs: list[_Run], problems: _Problems) -> None:
+    """The runs of one summary are of one resolved scenario (scenario_hash), so of the same claims."""
+    ref = next((r for r in runs if r.scenario_hash is not None), None)
+    for run in runs:
+        if ref is None or run is ref:
+            continue
+        if run.scenario_hash is not None and run.scenario_hash != ref.scenario_hash:
+            what = f"scenario_hash {run.scenario_hash} differs from {ref.scenario_hash} of {ref.path}"
+            problems.add(run.path, f"{what}: summary.csv mixes runs of two configurations (rerun `hwbc run`)")
+        elif run.claims is not None and ref.claims is not None and run.claims != ref.claims:
+            what = f"scenario.claims differ from those of {ref.path} (same scenario_hash)"
+            problems.add(run.path, f"{what}: an edited run.json?")
 
 
 def metrics_table(summary: pd.DataFrame) -> pd.DataFrame:
