@@ -7,6 +7,8 @@ angle ‖log₃(R_dᵀ R)‖ ∈ [0, π].
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from hwbc_cli.model.spec import ROLES
@@ -36,3 +38,10 @@ def rotation_error(R: np.ndarray, R_d: np.ndarray) -> np.ndarray:
     sin = 0.5 * np.linalg.norm(vee, axis=-1)
     cos = 0.5 * (np.trace(E, axis1=-2, axis2=-1) - 1.0)
     return np.arctan2(sin, cos)
+
+
+def rotation_angle(R: np.ndarray, R_d: np.ndarray) -> float:
+    """rotation_error of one pair of 3×3 matrices, in plain floats (the run loop's per-row cost)."""
+    E = R_d.T @ R
+    sx, sy, sz = E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]
+    return math.atan2(0.5 * math.sqrt(sx * sx + sy * sy + sz * sz), 0.5 * (E[0, 0] + E[1, 1] + E[2, 2] - 1.0))

@@ -55,6 +55,9 @@ class Plant:
         sites = [robot.site_ids[c] for c in self.contacts.names]
         self._contact_sites = sites
         self._contact_bodies = [int(self.model.site_bodyid[s]) for s in sites]
+        self._slot_of_body = {body: k for k, body in enumerate(self._contact_bodies)}
+        self._geom_body = self.model.geom_bodyid.tolist()
+        self._c6 = np.zeros(6)  # mj_contactForce's output
         self.falls = FallCheck(
             fall_limits or FallLimits(),
             robot.state_map.free_qpos,
@@ -107,25 +110,45 @@ class Plant:
 
     def contact_wrenches(self) -> np.ndarray:
         """Measured wrench of the environment on each contact, (force; moment) in its contact frame
-        at the frame's origin. Stacked in the order of the contact set: (6ψ,)."""
-        out = np.zeros(6 * len(self._contact_sites))
-        c6 = np.zeros(6)
-        for i in range(self.data.ncon):
-            con = self.data.contact[i]
-            b1, b2 = self.model.geom_bodyid[con.geom1], self.model.geom_bodyid[con.geom2]
-            for k, body in enumerate(self._contact_bodies):
-                if body not in (b1, b2):
+        at the frame's origin. Stacked in the order of the contact set: (6ψ,).
+
+        Plain floats, not numpy: a handful of contacts of 3-vectors, where numpy's per-call cost
+        would be most of the time (this runs for every logged row)."""
+        m, d = self.model, self.data
+        n = d.ncon
+        acc = [[0.0] * 6 for _ in self._contact_sites]  # per contact: force, moment about W's origin
+        if n:
+            con, c6, slot = d.contact, self._c6, self._slot_of_body
+            geoms, frames, points = con.geom[:n].tolist(), con.frame[:n].tolist(), con.pos[:n].tolist()
+            for i in range(n):
+                s1, s2 = slot.get(self._geom_body[geoms[i][0]]), slot.get(self._geom_body[geoms[i][1]])
+                if s1 is None and s2 is None:
                     continue
-                mujoco.mj_contactForce(self.model, self.data, i, c6)
-                frame = con.frame.reshape(3, 3)  # rows: contact axes in W
-                f_w = frame.T @ c6[:3]  # force of geom1 on geom2
-                if body == b1:
-                    f_w = -f_w
-                site = self._contact_sites[k]
-                R_s = self.data.site_xmat[site].reshape(3, 3)
-                m_w = np.cross(con.pos - self.data.site_xpos[site], f_w)
-                out[6 * k : 6 * k + 3] += R_s.T @ f_w
-                out[6 * k + 3 : 6 * k + 6] += R_s.T @ m_w
+                mujoco.mj_contactForce(m, d, i, c6)
+                c0, c1, c2 = c6[:3].tolist()  # Python floats: numpy scalars cost ~10x per operation
+                r = frames[i]  # rows: the contact axes in W; the force of geom1 on geom2 is rᵀ c
+                fx, fy, fz = (
+                    c0 * r[0] + c1 * r[3] + c2 * r[6],
+                    c0 * r[1] + c1 * r[4] + c2 * r[7],
+                    c0 * r[2] + c1 * r[5] + c2 * r[8],
+                )
+                px, py, pz = points[i]
+                w = (fx, fy, fz, py * fz - pz * fy, pz * fx - px * fz, px * fy - py * fx)
+                for k, sign in ((s2, 1.0), (s1, -1.0)):  # on geom2's body +f, on geom1's body -f
+                    if k is not None:
+                        a = acc[k]
+                        for j in range(6):
+                            a[j] += sign * w[j]
+        out = np.zeros(6 * len(acc))
+        for k, (site, a) in enumerate(zip(self._contact_sites, acc, strict=True)):
+            if not any(a):
+                continue
+            ox, oy, oz = d.site_xpos[site].tolist()  # the moment about the contact frame's origin
+            fx, fy, fz, mx, my, mz = a
+            moment = (mx - (oy * fz - oz * fy), my - (oz * fx - ox * fz), mz - (ox * fy - oy * fx))
+            R_s = d.site_xmat[site].reshape(3, 3)
+            out[6 * k : 6 * k + 3] = R_s.T @ a[:3]
+            out[6 * k + 3 : 6 * k + 6] = R_s.T @ moment
         return out
 
     def fall_reason(self) -> str | None:

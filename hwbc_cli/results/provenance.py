@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import os
 import platform
 import subprocess
@@ -49,3 +50,10 @@ def package_versions() -> dict[str, str]:
 
 def threads() -> dict[str, str | None]:
     return {k: os.environ.get(k) for k in THREAD_VARIABLES}
+
+
+@functools.cache
+def of_this_process() -> tuple[str, dict[str, str]]:
+    """(git_revision(), package_versions()) once per process: the code a process runs is the code it
+    loaded at its start, so every run of a batch records the same (and git runs once, not per run)."""
+    return git_revision(), package_versions()
