@@ -9,6 +9,7 @@ import contextlib
 import logging
 import os
 import signal
+import sys
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
@@ -19,7 +20,7 @@ from rich.table import Table
 from rich.text import Text
 from rich.traceback import Traceback
 
-from hwbc_cli.errors import HwbcError, interrupt_in
+from hwbc_cli.errors import HwbcError, Interrupts, interrupt_in
 
 if TYPE_CHECKING:  # the CLI imports the heavy modules only in the command that needs them
     from hwbc_cli.experiment.scenario import Scenario
@@ -31,14 +32,19 @@ app = typer.Typer(
     help="Reproduce Henze, Dietrich & Ott (RA-L 2016) in MuJoCo: run scenarios, compare the three variants.\n\n"
     "Exit codes: 0 all runs ok; 1 a run fell or failed; 2 bad input (nothing written).",
 )
-console = Console()
+# Not a terminal (a log file, a pipe): no width to fit, so no table cell is ever cut short.
+console = Console() if sys.stdout.isatty() else Console(width=100_000)
 err_console = Console(stderr=True)
 
 
-def _signal_as_interrupt(signum: int, frame: object) -> None:
-    """SIGTERM and SIGHUP (the terminal closed) stop a batch like Ctrl-C: the runner records the run
-    as interrupted, with the signal's name, and keeps its data."""
-    raise KeyboardInterrupt(signal.Signals(signum).name)
+def _handle_signals() -> None:
+    """SIGINT, SIGTERM and SIGHUP (the terminal closed) stop a batch like Ctrl-C (errors.Interrupts):
+    the runner records the running runs as interrupted, with the signal's name, and keeps their data.
+    The `hwbc` command installs the handler first thing; this covers other ways in (CliRunner)."""
+    if not isinstance(signal.getsignal(signal.SIGINT), Interrupts):
+        handler = Interrupts()
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+            signal.signal(sig, handler)
 
 
 @app.callback()
@@ -85,18 +91,39 @@ def _logging(debug: bool) -> None:
 
 def _compile_kernels_once(robot: str) -> None:
     """On a machine whose numba cache is empty, compile the kernels here, with a note, instead of
-    stalling every run's progress bar (and, with --jobs, compiling once per process)."""
+    stalling every run's progress bar (and, with --jobs, compiling once per process).
+
+    The compile runs in a child process of its own session (it fills numba's disk cache, which this
+    process then loads): inside LLVM a Ctrl-C can be swallowed by a finaliser, so here it only
+    stops the child, at once, and surfaces as the interruption it is."""
+    import subprocess
+
     from hwbc_cli.control import kernels
-    from hwbc_cli.control.controller import compile_kernels
 
     if kernels.cached() is not False:
         return
     _say("note", "first run on this machine: compiling the controller's kernels (10-25 s, cached afterwards)")
+    code = "import sys; from hwbc_cli.control.controller import compile_kernels; compile_kernels(sys.argv[1])"
+    child = subprocess.Popen(
+        [sys.executable, "-c", code, robot],
+        start_new_session=True,  # a Ctrl-C at the terminal reaches this process only
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
     try:
-        compile_kernels(robot)
-    except Exception as exc:  # a broken robot is reported by its runs, with their status
-        if (interrupt := interrupt_in(exc)) is not None:
-            raise interrupt from None
+        _, err = child.communicate()
+    except BaseException:
+        child.kill()
+        child.wait()
+        raise
+    if child.returncode != 0:  # a broken robot is reported by its runs, with their status
+        logging.getLogger("hwbc_cli").debug("kernel compile failed: %s", err.decode(errors="replace"))
+
+
+def _interrupted_before() -> str:
+    """A signal this process received that a library swallowed (errors.Interrupts), or ''."""
+    handler = signal.getsignal(signal.SIGINT)
+    return handler.received[0] if isinstance(handler, Interrupts) and handler.received else ""
 
 
 @app.command("list")
@@ -164,30 +191,47 @@ def run(
     debug: Annotated[bool, typer.Option(help="show tracebacks")] = False,
 ) -> None:
     """Run scenarios in MuJoCo; write time series, run.json, summary.csv and figures."""
-    from hwbc_cli.run.base import run_batch
+    from hwbc_cli.results.lock import folder_lock
+    from hwbc_cli.run.base import BatchInterrupted, run_batch
 
     _logging(debug)
+    _handle_signals()
     if not out_arg.strip():
         raise _bad_input(HwbcError("--out: an empty folder name (give a folder, e.g. --out results)"), debug)
     out = Path(out_arg)
     loaded = _load(scenarios, debug, robot)
     variant = list(dict.fromkeys(variant or []))  # a variant given twice runs once
+    pairs = [(s, v) for s in loaded for v in (variant or s.variants)]
     try:  # every check before anything is written: bad input leaves no folder behind
         _check_variants(loaded, variant)
         _check_out(out)
     except HwbcError as exc:
         raise _bad_input(exc, debug) from None
-    pairs = [(s, v) for s in loaded for v in (variant or s.variants)]
-    for sig in (signal.SIGTERM, signal.SIGHUP):
-        signal.signal(sig, _signal_as_interrupt)
     _compile_kernels_once(pairs[0][0].robot)
-    with _progress_bar(pairs) as update:
-        records = run_batch(pairs, out, jobs, update)
-    _results_table(records, out)
-    _stale_notes(loaded, records, out)
+    if why := _interrupted_before():  # a Ctrl-C that a library swallowed is still one
+        raise KeyboardInterrupt(why)
+    interrupted = ""
+    with contextlib.ExitStack() as stack:
+        try:
+            stack.enter_context(folder_lock(out))  # one writer per folder (creates it)
+        except HwbcError as exc:
+            raise _bad_input(exc, debug) from None
+        try:
+            with _progress_bar(pairs) as update:
+                records = run_batch(pairs, out, jobs, update)
+        except BatchInterrupted as exc:
+            records, interrupted = exc.records, str(exc)
+        except OSError as exc:  # the results folder went away or filled up between two runs
+            _say("error", f"--out {out}: {exc.filename or out}: {exc.strerror}")
+            raise typer.Exit(code=1) from None
+        _results_table(records, out)
+        _stale_notes(loaded, records, out)
+    if interrupted:
+        _say("warning", f"interrupted ({interrupted}) while writing the summaries: rerun to rebuild them")
     if len(records) < len(pairs):
         _say("warning", f"interrupted: {len(pairs) - len(records)} of {len(pairs)} runs were not started")
-    if any(r.status != "ok" for r in records) or len(records) < len(pairs):
+    failed = interrupted or _interrupted_before() or any(r.status != "ok" for r in records)
+    if failed or len(records) < len(pairs):
         raise typer.Exit(code=1)
 
 
@@ -340,13 +384,30 @@ def bench(
 
 
 def main() -> None:
+    """Run the CLI: every error is one `error:` line (typer's usage errors too), Ctrl-C exits 1."""
     try:
-        app()
+        code = app(standalone_mode=False)
+    except typer.TyperException as exc:  # typer's own errors (a bad option): one line, not a box
+        ctx = getattr(exc, "ctx", None)
+        if type(exc).__name__ == "NoArgsIsHelpError":  # plain `hwbc`: the help
+            exc.show()  # type: ignore[attr-defined]
+            raise SystemExit(0) from None
+        where = ctx.command_path if ctx is not None else "hwbc"
+        msg = exc.format_message() if hasattr(exc, "format_message") else str(exc)
+        _say("error", f"{where}: {msg} (see `{where} --help`)")
+        raise SystemExit(getattr(exc, "exit_code", 2)) from None
     except HwbcError as exc:  # last resort: library errors are bad input unless handled above
         _say("error", str(exc))
         raise SystemExit(2) from None
+    except (KeyboardInterrupt, typer.Abort):
+        err_console.print("Aborted!")
+        raise SystemExit(1) from None
     except Exception as exc:  # Ctrl-C during a compiled kernel arrives wrapped (errors.interrupt_in)
         if interrupt_in(exc) is None:
             raise
         err_console.print("Aborted!")  # what click says for a plain KeyboardInterrupt
         raise SystemExit(1) from None
+    if code == 130:  # typer's answer to a KeyboardInterrupt in a command: an interruption exits 1
+        err_console.print("Aborted!")
+        code = 1
+    raise SystemExit(code if isinstance(code, int) else 0)

@@ -46,3 +46,22 @@ def interrupt_in(exc: BaseException) -> KeyboardInterrupt | None:
         e = e.__cause__ or e.__context__
     return None
 
+
+class Interrupts:
+    """The signal handler of the `hwbc` command (hwbc_cli/__main__.py) for SIGINT, SIGTERM and SIGHUP
+    (the terminal closed): the first raises KeyboardInterrupt(signal name), so every phase (start-up,
+    kernel compile, runs, summaries) stops the same way and exits 1; later ones only say that the
+    files are being closed, so a second Ctrl-C cannot kill the clean-up half-way."""
+
+    def __init__(self) -> None:
+        self.received: list[str] = []
+
+    def __call__(self, signum: int, frame: object) -> None:
+        import signal
+        import sys
+
+        name = signal.Signals(signum).name
+        self.received.append(name)
+        if len(self.received) == 1:
+            raise KeyboardInterrupt(name)
+        sys.stderr.write(f"note: {name} again: already stopping, closing the files (SIGKILL forces it)\n")

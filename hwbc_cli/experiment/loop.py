@@ -14,7 +14,7 @@ import time
 import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 import pandas as pd
@@ -24,7 +24,7 @@ from hwbc_cli.control.controller import Controller, TickResult
 from hwbc_cli.control.tasks import Reference
 from hwbc_cli.errors import interrupt_in
 from hwbc_cli.experiment.limits import JointLimitMonitor
-from hwbc_cli.experiment.quantities import position_error, rotation_error
+from hwbc_cli.experiment.quantities import rotation_angle
 from hwbc_cli.experiment.references import References
 from hwbc_cli.experiment.scenario import Scenario
 from hwbc_cli.model.constants import CONTROL_DT
@@ -33,6 +33,7 @@ from hwbc_cli.plant.plant import Plant
 
 log = logging.getLogger(__name__)
 LOG_EVERY = 5  # ticks between logged rows: 200 Hz at 1 kHz control
+FLUSH_ROWS = 200  # rows per block handed to the sink: one simulated second
 STOP_EVERY = 50  # ticks between two looks at the stop request
 PROGRESS_EVERY = 200  # ticks between two progress reports
 Progress = Callable[[float], None]
@@ -44,6 +45,7 @@ _WRENCH = ("fx", "fy", "fz", "mx", "my", "mz")
 STATE_BASE = [
     f"base_{a}" for a in ("x", "y", "z", "qx", "qy", "qz", "qw", "vx", "vy", "vz", "wx", "wy", "wz")
 ]
+LABELS = ("qp_status", "relaxed")  # the time series' text columns, last; every other column is a number
 
 
 @dataclass
@@ -55,7 +57,8 @@ class Outcome:
     status: str = "ok"  # ok | fell | interrupted | error
     reason: str = ""
     t_end: float = math.nan
-    timeseries: pd.DataFrame | None = None  # 200 Hz rows (columns: `columns(robot)`), None if no tick ran
+    timeseries: pd.DataFrame | None = None  # 200 Hz rows (columns: `columns(robot)`) if run without a sink
+    rows: int = 0  # rows logged (handed to the sink, or in `timeseries`)
     tick_s: np.ndarray = field(default_factory=lambda: np.zeros(0))  # controller time of every tick
     qp_status: dict[str, int] = field(default_factory=dict)  # ticks per QP status
     contact: dict[str, Any] = field(default_factory=dict)  # the plant's contact settings
@@ -76,15 +79,29 @@ def columns(robot: Robot) -> list[str]:
     cols += [f"F_cmd_{c}_{w}" for c in robot.contacts.names for w in _WRENCH]
     cols += [f"F_meas_{c}_{w}" for c in robot.contacts.names for w in _WRENCH]
     cols += [f"tau_{j}" for j in robot.joint_names]
-    cols += STATE_BASE + [f"q_{j}" for j in robot.joint_names] + [f"dq_{j}" for j in robot.joint_names]
-    cols += ["qp_status", "relaxed", "tick_us"]
+    cols += STATE_BASE[:7] + [f"q_{j}" for j in robot.joint_names]
+    cols += STATE_BASE[7:] + [f"dq_{j}" for j in robot.joint_names]
+    cols += ["tick_us", *LABELS]
     return cols
 
 
-class _Run:
-    """The state of one run while it goes: robot, controller, plant, references, the rows so far."""
+class Sink(Protocol):
+    """Where a run's rows go as it runs (the results store's time series file): `open` once with
+    the column names, `write` a block of rows at least every simulated second, `close` on every exit
+    path. An error raised here ends the run `error`; what was written before stays."""
 
-    def __init__(self, scenario: Scenario, variant: str) -> None:
+    def open(self, columns: list[str]) -> None: ...
+
+    def write(self, block: np.ndarray, labels: list[tuple[str, str]]) -> None: ...
+
+    def close(self) -> None: ...
+
+
+class _Run:
+    """The state of one run while it goes: robot, controller, plant, references, the rows not yet
+    handed to the sink (all of them without a sink)."""
+
+    def __init__(self, scenario: Scenario, variant: str, sink: Sink | None) -> None:
         self.robot = robot = load_robot(scenario.robot)
         self.ctrl = Controller(robot, variant, scenario.params)
         self.plant = Plant(robot, scenario.disturbances, scenario.plant)
@@ -96,8 +113,14 @@ class _Run:
         self.n_settle = round(scenario.settle_time / CONTROL_DT)
         self.n_total = self.n_settle + round(scenario.duration / CONTROL_DT)
         self.limits = JointLimitMonitor(robot.joint_names, robot.q_range, CONTROL_DT)
-        self.rows: list[list[Any]] = []
-        self.ticks: list[float] = []
+        self.columns = columns(robot)
+        self.sink = sink
+        self.block = np.empty((FLUSH_ROWS, len(self.columns) - len(LABELS)))
+        self.labels: list[tuple[str, str]] = []
+        self.blocks: list[tuple[np.ndarray, list[tuple[str, str]]]] = []  # without a sink
+        self.rows = 0  # rows logged in all
+        self.ticks = np.empty(self.n_total)
+        self.k = 0  # ticks done
         self.qp_status: dict[str, int] = {}
 
     def _capture(self) -> References:
@@ -110,40 +133,63 @@ class _Run:
         t = round(self.plant.t, 9)  # MuJoCo adds 1e-3 per tick: 0.9999999999 is the tick at t = 1 s
         ref = self.refs.at(max(t, 0.0)) if k >= self.n_settle else self.refs.base
         res = self.ctrl.tick(self.q, self.v, ref)
-        self.ticks.append(res.timing["tick"])
+        self.ticks[k] = res.timing["tick"]
+        self.k = k + 1
         self.qp_status[res.qp_status] = self.qp_status.get(res.qp_status, 0) + 1
         if k % LOG_EVERY == 0:
-            self.rows.append(self._row(t, self.refs.signal(t) if t >= 0 else 0.0, ref, res))
+            self._log(t, self.refs.signal(t) if t >= 0 else 0.0, ref, res)
         self.plant.step(res.tau)
         qpos, qvel = self.plant.measured_state()  # what the controller's sensors report
         self.q, self.v = self.robot.state_map.to_pin(qpos, qvel)
         self.limits.update(round(self.plant.t, 9), self.plant.data.qpos[self.robot.state_map.qpos_idx])
         return self.plant.fall_reason()
 
-    def _row(self, t: float, signal: float, ref: Reference, res: TickResult) -> list[Any]:
-        d = res.dyn
-        row: list[Any] = [round(t, 6), signal]
-        poses = [("com", ref.x_c, ref.R_c, d.x_c, d.R_c)]
-        poses += [(h, *ref.hands[h], d.p[h], d.R[h]) for h in self.robot.hands]
-        errs = {}
-        for name, p_d, R_d, p, R in poses:
-            row += [*p_d, *pin.log3(R_d), *p, *pin.log3(R)]
-            errs[name] = (float(position_error(p, p_d)), float(rotation_error(R, R_d)))
-        for h in self.robot.hands:
-            row += list(errs[h])
-        row += list(errs["com"])
-        row += [*res.F_bal, *self.plant.contact_wrenches(), *res.tau]
-        q, v = self.robot.state_map.to_pin(self.plant.data.qpos, self.plant.data.qvel)
-        n = self.robot.n
-        row += [*q[:7], *v[:6], *q[7 : 7 + n], *v[6 : 6 + n]]
-        row += [res.qp_status, "+".join(res.relaxed), round(res.timing["tick"] * 1e6, 1)]
-        return row
+    def _log(self, t: float, signal: float, ref: Reference, res: TickResult) -> None:
+        """One row into the block (numbers) and the labels (QP status, relaxed stages); a full block
+        goes to the sink."""
+        d, row, hands = res.dyn, self.block[len(self.labels)], self.robot.hands
+        row[0], row[1] = round(t, 6), signal
+        poses = [(ref.x_c, ref.R_c, d.x_c, d.R_c), *((*ref.hands[h], d.p[h], d.R[h]) for h in hands)]
+        i, errs = 2, []
+        for p_d, R_d, p, R in poses:
+            row[i : i + 3], row[i + 3 : i + 6] = p_d, pin.log3(R_d)
+            row[i + 6 : i + 9], row[i + 9 : i + 12] = p, pin.log3(R)
+            errs.append((math.dist(p, p_d), rotation_angle(R, R_d)))
+            i += 12
+        for e in (*errs[1:], errs[0]):  # the hands', then the CoM's
+            row[i : i + 2] = e
+            i += 2
+        m = len(res.F_bal)
+        row[i : i + m], row[i + m : i + 2 * m] = res.F_bal, self.plant.contact_wrenches()
+        i += 2 * m
+        row[i : i + self.robot.n] = res.tau
+        i += self.robot.n
+        q, v = self.robot.state_map.to_pin(self.plant.data.qpos, self.plant.data.qvel)  # the true state
+        row[i : i + 7 + self.robot.n], row[i + 7 + self.robot.n : -1] = q, v
+        row[-1] = round(res.timing["tick"] * 1e6, 1)
+        self.labels.append((res.qp_status, "+".join(res.relaxed)))
+        self.rows += 1
+        if len(self.labels) == FLUSH_ROWS:
+            self.flush()
+
+    def flush(self) -> None:
+        """Hand the rows logged since the last flush to the sink (or keep them, without one)."""
+        n = len(self.labels)
+        if not n:
+            return
+        block, labels = self.block[:n].copy(), self.labels
+        self.labels = []
+        if self.sink is None:
+            self.blocks.append((block, labels))
+        else:
+            self.sink.write(block, labels)
 
     def outcome(self, out: Outcome) -> None:
         """Fill `out` with what this run has produced so far."""
-        if self.rows:
-            out.timeseries = pd.DataFrame(self.rows, columns=columns(self.robot))
-        out.tick_s = np.array(self.ticks)
+        if self.blocks:
+            out.timeseries = frame(self.columns, self.blocks)
+        out.rows = self.rows
+        out.tick_s = self.ticks[: self.k].copy()
         out.qp_status = self.qp_status
         out.contact = self.plant.settings()
         out.joint_limits = self.limits.report()
@@ -151,18 +197,35 @@ class _Run:
             log.warning("%s/%s: %s", self.scenario.name, out.variant, warning)
 
 
+def frame(cols: list[str], blocks: list[tuple[np.ndarray, list[tuple[str, str]]]]) -> pd.DataFrame:
+    """The time series as a DataFrame (columns `cols`) from blocks of (numbers, labels)."""
+    numbers = [c for c in cols if c not in LABELS]
+    df = pd.DataFrame(np.concatenate([b for b, _ in blocks]), columns=numbers)
+    labels = [lab for _, labs in blocks for lab in labs]
+    for j, name in enumerate(LABELS):
+        df[name] = [lab[j] for lab in labels]
+    return df[cols]
+
+
 def simulate(
     scenario: Scenario,
     variant: str,
     progress: Progress | None = None,
     stop: Callable[[], bool] | None = None,
+    sink: Sink | None = None,
 ) -> Outcome:
     """Simulate one scenario with one variant (the scenario names its robot). progress(fraction) is
-    called now and then; stop() is asked every STOP_EVERY ticks and ends the run `interrupted`."""
+    called now and then; stop() is asked every STOP_EVERY ticks and ends the run `interrupted`.
+
+    With a sink the rows go to it a simulated second at a time and on every way out (a fall, an
+    error, an interruption), and are not kept: memory stays flat however long the run. Without one
+    they are returned in `Outcome.timeseries`."""
     out = Outcome(scenario, variant, started=time.time())
     run: _Run | None = None
     try:
-        run = _Run(scenario, variant)
+        run = _Run(scenario, variant, sink)
+        if sink is not None:
+            sink.open(run.columns)
         log.info("%s/%s: simulating %d ticks", scenario.name, variant, run.n_total)
         for k in range(run.n_total):
             if why := run.tick(k):
@@ -182,11 +245,28 @@ def simulate(
         _interrupted(out, exc, run)
     if run is not None:
         out.t_end = run.plant.t
+        _close(out, run)
         run.outcome(out)
     out.wall_time_s = time.time() - out.started
     if progress is not None:
         progress(1.0)
     return out
+
+
+def _close(out: Outcome, run: _Run) -> None:
+    """The last rows to the sink and the sink closed; a failure there (a full disk) makes the run an
+    `error`, keeping what happened before in the reason."""
+    try:
+        try:
+            run.flush()
+        finally:
+            if run.sink is not None:
+                run.sink.close()
+    except Exception as exc:
+        why = f"writing the time series failed: {type(exc).__name__}: {exc}"
+        out.reason = f"{out.reason}; then {why}" if out.reason else f"{why} (t = {run.plant.t:.3f} s)"
+        out.status = "error"
+        out.traceback = out.traceback or traceback.format_exc()
 
 
 def _failed(out: Outcome, exc: Exception, run: _Run | None) -> None:

@@ -1,8 +1,13 @@
 """The results store (DESIGN.md §10): the one owner of a results folder's layout, run ids,
 atomic writes, summary.csv and the figures.
 
-    DIR/<scenario>/<variant>/timeseries.csv, run.json     one run (`write`)
+    DIR/<scenario>/<variant>/timeseries.csv, run.json     one run (`begin`, the sink, `write`)
     DIR/<scenario>/summary.csv, figure.png, figure.pdf    rebuilt from the run folders (`finish`)
+
+A run's run.json is written when it starts, with status `running` and the writer's pid and host, and
+replaced atomically by the outcome when it ends; its time series is streamed (results/timeseries.py).
+A run.json still `running` whose process is gone (SIGKILL, out of memory) reads as `interrupted`
+(`run_status`). One batch writes a folder at a time (results/lock.py).
 
 A summary only ever combines runs of the same resolved scenario (same `scenario_hash`, which covers
 the robot's files as well as the scenario), so runs of two robots or two configurations never mix.
@@ -11,6 +16,7 @@ Every file is written atomically through a temporary name unique to host, proces
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import logging
@@ -32,9 +38,10 @@ from hwbc_cli.experiment.loop import LOG_EVERY, Outcome
 from hwbc_cli.experiment.scenario import Scenario
 from hwbc_cli.results import provenance
 from hwbc_cli.results.metrics import summarize
+from hwbc_cli.results.timeseries import FLOAT_FORMAT, TimeseriesWriter, read_timeseries
 
 log = logging.getLogger(__name__)
-FLOAT_FORMAT = "%.9g"  # every CSV hwbc writes: 9 significant digits
+__all__ = ["FLOAT_FORMAT", "ResultsStore", "RunRecord", "run_status", "scenario_hash", "write_atomic"]
 RUN_FILES = ("timeseries.csv", "run.json")
 SCENARIO_FILES = ("summary.csv", "figure.png", "figure.pdf")
 
@@ -86,30 +93,38 @@ class ResultsStore:
 
     def __init__(self, root: Path) -> None:
         self.root = Path(root)
+        self._run_ids: dict[tuple[str, str], str] = {}  # begun, not yet written
 
     def run_dir(self, scenario: str, variant: str) -> Path:
         return self.root / scenario / variant
 
-    def begin(self, scenario: Scenario, variant: str) -> Path:
-        """Before a run starts: an older run's files in its folder never survive a new start, and the
+    def begin(self, scenario: Scenario, variant: str) -> TimeseriesWriter:
+        """Before a run starts: an older run's files in its folder never survive a new start, the
         scenario's summary and figure go until `finish` rebuilds them (no summary that disagrees
-        with the folders)."""
+        with the folders), and run.json says `running`. Returns the time series' writer (the run
+        loop's sink)."""
         folder = self.run_dir(scenario.name, variant)
         folder.mkdir(parents=True, exist_ok=True)
         for stale in (*RUN_FILES, *(f.name for f in folder.glob(".*.tmp*"))):
             (folder / stale).unlink(missing_ok=True)
         for stale in SCENARIO_FILES:
             (folder.parent / stale).unlink(missing_ok=True)
-        return folder
+        started = time.time()
+        run_id = f"{time.strftime('%Y%m%dT%H%M%S', time.gmtime(started))}-{uuid.uuid4().hex[:8]}"
+        self._run_ids[(scenario.name, variant)] = run_id
+        info = {"status": "running", "reason": "", **_identity(scenario, variant, run_id, started)}
+        write_atomic(folder / "run.json", json.dumps(info, indent=2) + "\n")
+        return TimeseriesWriter(folder / "timeseries.csv")
 
     def write(self, out: Outcome) -> RunRecord:
-        """The run's time series and run.json."""
+        """The run's run.json (its outcome), and its time series if the run kept it in memory."""
         folder = self.run_dir(out.scenario.name, out.variant)
         if out.timeseries is not None:
             write_atomic(
                 folder / "timeseries.csv", out.timeseries.to_csv(index=False, float_format=FLOAT_FORMAT)
             )
-        write_atomic(folder / "run.json", json.dumps(run_info(out), indent=2) + "\n")
+        run_id = self._run_ids.pop((out.scenario.name, out.variant), None)
+        write_atomic(folder / "run.json", json.dumps(run_info(out, run_id), indent=2) + "\n")
         touched = tuple(out.joint_limits.get("touched", {}))
         return RunRecord(out.scenario.name, out.variant, out.status, out.reason, folder, touched)
 
@@ -124,10 +139,10 @@ class ResultsStore:
             log.warning("%s left out of summary.csv: %s; rerun it or delete it", folder / variant, why)
         frames, series = [], {}
         for variant, info in included.items():
-            df = pd.read_csv(folder / variant / "timeseries.csv")
+            df = read_timeseries(folder / variant / "timeseries.csv")
             series[variant] = (df, info)
             stats = summarize(df, scenario.name, variant, scenario.evaluate, scenario.steady_state_window)
-            stats["status"] = info.get("status", "?")
+            stats["status"] = info["status"]
             stats["joint_limits"] = "+".join(info.get("joint_limits", {}).get("touched", {}))
             frames.append(stats)
         summary = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
@@ -139,6 +154,12 @@ class ResultsStore:
             for name in SCENARIO_FILES:
                 (folder / name).unlink(missing_ok=True)
         return summary
+
+    def discard_summary(self, scenario: str) -> None:
+        """Remove a scenario's summary.csv and figures (a rebuild that did not finish)."""
+        for name in SCENARIO_FILES:
+            with contextlib.suppress(OSError):
+                (self.root / scenario / name).unlink(missing_ok=True)
 
     def sources(self, scenario: Scenario) -> tuple[dict[str, dict[str, Any]], dict[str, str]]:
         """The variant folders `finish` uses ({variant: run.json}) and those it leaves out
@@ -160,42 +181,79 @@ class ResultsStore:
                 what = f"robot {other}" if other and other != scenario.robot else "other scenario hash"
                 excluded[variant] = f"from another configuration of {scenario.name} ({what})"
                 continue
-            included[variant] = info
+            included[variant] = {**info, **dict(zip(("status", "reason"), run_status(info), strict=True))}
         return included, excluded
 
 
-def run_info(out: Outcome) -> dict[str, Any]:
+def _alive(writer: Any) -> bool:
+    """Whether a run.json's writer process may still run (on another host: cannot tell, so yes)."""
+    if not isinstance(writer, dict) or writer.get("host") != socket.gethostname():
+        return True
+    try:
+        os.kill(int(writer["pid"]), 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, KeyError, TypeError, ValueError, OverflowError):
+        return True
+    return True
+
+
+def run_status(info: dict[str, Any]) -> tuple[str, str]:
+    """(status, reason) of a run.json: a run still `running` whose process is gone counts as
+    `interrupted` (killed by SIGKILL, out of memory or a crash; its time series is kept)."""
+    status, reason = str(info.get("status", "?")), str(info.get("reason", ""))
+    if status == "running" and not _alive(info.get("writer")):
+        w = info.get("writer", {})
+        return "interrupted", (
+            f"the run's process (pid {w.get('pid', '?')}) ended without recording an outcome "
+            "(killed, e.g. SIGKILL or out of memory); timeseries.csv holds the rows written until then"
+        )
+    return status, reason
+
+
+def _identity(scenario: Scenario, variant: str, run_id: str, started: float) -> dict[str, Any]:
+    """What run.json says of a run from its start: which run, of what, from which code, by whom."""
+    revision, packages = provenance.of_this_process()
+    return {
+        "run_id": run_id,
+        "scenario": scenario.to_dict(),
+        "scenario_file": str(scenario.path),
+        "scenario_hash": scenario_hash(scenario),
+        "variant": variant,
+        "robot": scenario.robot,
+        "robot_digest": scenario.robot_digest,
+        "hwbc_version": __version__,
+        "git_revision": revision,
+        "packages": packages,
+        "started": time.strftime("%Y-%m-%dT%H:%M:%S%z", time.localtime(started)),
+        "writer": {"host": socket.gethostname(), "pid": os.getpid()},
+        "log_every_ticks": LOG_EVERY,
+        "threads": provenance.threads(),
+    }
+
+
+def run_info(out: Outcome, run_id: str | None = None) -> dict[str, Any]:
     """run.json: status, the resolved scenario, provenance, the plant's settings, tick statistics."""
-    s = out.scenario
+    if run_id is None:
+        run_id = f"{time.strftime('%Y%m%dT%H%M%S', time.gmtime(out.started))}-{uuid.uuid4().hex[:8]}"
     tick_us = out.tick_s * 1e6
     info: dict[str, Any] = {
         "status": out.status,
         "reason": out.reason,
         "t_end": round(out.t_end, 6) if math.isfinite(out.t_end) else None,
-        "run_id": f"{time.strftime('%Y%m%dT%H%M%S', time.gmtime(out.started))}-{uuid.uuid4().hex[:8]}",
-        "scenario": s.to_dict(),
-        "scenario_file": str(s.path),
-        "scenario_hash": scenario_hash(s),
-        "variant": out.variant,
-        "robot": s.robot,
-        "robot_digest": s.robot_digest,
-        "hwbc_version": __version__,
-        "git_revision": provenance.git_revision(),
-        "packages": provenance.package_versions(),
+        **_identity(out.scenario, out.variant, run_id, out.started),
         "contact": out.contact,
         "wall_time_s": round(out.wall_time_s, 3),
-        "started": time.strftime("%Y-%m-%dT%H:%M:%S%z", time.localtime(out.started)),
         "ticks": int(len(tick_us)),
-        "qp_status_ticks": out.qp_status,
-        "joint_limits": out.joint_limits,  # joints within a margin of their stops: when, how long  # ticks per QP status; `failed` ticks held the previous torque
+        "timeseries_rows": out.rows,
+        "qp_status_ticks": out.qp_status,  # ticks per QP status; `failed` ticks held the previous torque
+        "joint_limits": out.joint_limits,  # joints within a margin of their stops: when, how long
         "tick_us": {
             k: float(f(tick_us))
             for k, f in (("median", np.median), ("p99", lambda x: np.percentile(x, 99)), ("max", np.max))
         }
         if len(tick_us)
         else {},  # fmt: skip
-        "log_every_ticks": LOG_EVERY,
-        "threads": provenance.threads(),
     }
     if out.traceback:
         info["traceback"] = out.traceback

@@ -11,6 +11,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Protocol
 
+from hwbc_cli.experiment.scenario import Scenario
+from hwbc_cli.results.lock import folder_lock
 from hwbc_cli.results.store import ResultsStore, RunRecord
 from hwbc_cli.run.job import Job, Notify, run_job
 from hwbc_cli.run.pool import ProcessPoolExecutor
@@ -46,6 +48,15 @@ def executor_for(jobs: int) -> Executor:
     return SerialExecutor() if jobs <= 1 else ProcessPoolExecutor(jobs)
 
 
+class BatchInterrupted(KeyboardInterrupt):
+    """Ctrl-C / SIGTERM while the summaries and figures were rebuilt: the runs' records are in
+    `records`; every summary.csv and figure is complete or absent (the next run rebuilds it)."""
+
+    def __init__(self, records: list[RunRecord], why: str) -> None:
+        super().__init__(why)
+        self.records = records
+
+
 def run_batch(
     jobs: Sequence[Job] | Sequence[tuple],
     out: Path,
@@ -53,15 +64,36 @@ def run_batch(
     on_progress: Notify | None = None,
 ) -> list[RunRecord]:
     """Run the jobs ((scenario, variant) pairs or Jobs) with the executor (or a job count: serial for
-    1, the local process pool otherwise), then rebuild each scenario's summary and figure."""
+    1, the local process pool otherwise), then rebuild each scenario's summary and figure.
+
+    Holds the folder's lock throughout (results/lock.py: FolderBusy if another process writes it).
+    An interruption while the summaries are rebuilt raises BatchInterrupted."""
     todo = [j if isinstance(j, Job) else Job(*j) for j in jobs]
     ex = executor_for(executor) if isinstance(executor, int) else executor
-    records = ex.run(todo, out, on_progress or (lambda key, f: None))
-    store = ResultsStore(out)
-    scenarios = {j.scenario.name: j.scenario for j in reversed(todo)}  # the first of each name
-    try:
-        for name in dict.fromkeys(j.scenario.name for j in todo):
-            store.finish(scenarios[name])
-    except KeyboardInterrupt:  # summaries are rebuilt from the variant folders by the next run
-        log.warning("interrupted while writing summaries and figures; the run folders are complete")
+    with folder_lock(out):
+        records = ex.run(todo, out, on_progress or (lambda key, f: None))
+        store = ResultsStore(out)
+        scenarios = {j.scenario.name: j.scenario for j in reversed(todo)}  # the first of each name
+        name = ""
+        try:
+            for name in dict.fromkeys(j.scenario.name for j in todo):
+                _finish(store, scenarios[name])
+        except KeyboardInterrupt as exc:
+            store.discard_summary(name)  # no summary without its figures, or figures without it
+            log.warning("interrupted while writing the summaries and figures; the run folders are complete")
+            raise BatchInterrupted(records, str(exc) or "SIGINT") from None
     return records
+
+
+def _finish(store: ResultsStore, scenario: Scenario) -> None:
+    """One scenario's summary and figure; a failure is one line (no summary then), the batch goes on."""
+    try:
+        store.finish(scenario)
+    except OSError as exc:
+        store.discard_summary(scenario.name)
+        log.error(
+            "%s: cannot write the summary and figures: %s: %s", scenario.name, exc.filename, exc.strerror
+        )
+    except Exception as exc:  # a run folder that cannot be read back (damaged by hand, another tool)
+        store.discard_summary(scenario.name)
+        log.error("%s: no summary: %s: %s", scenario.name, type(exc).__name__, exc)

@@ -50,12 +50,14 @@ def test_run_writes_exactly_the_contract_files_and_compare_reads_them(tmp_path):
     assert res.returncode == 0, res.stderr
     files = sorted(str(p.relative_to(out)) for p in out.rglob("*") if p.is_file())
     assert files == [
+        ".hwbc-lock",  # the folder's lock (results/lock.py): empty once the run has ended
         "com_step/figure.pdf",
         "com_step/figure.png",
         "com_step/hro/run.json",
         "com_step/hro/timeseries.csv",
         "com_step/summary.csv",
     ]
+    assert (out / ".hwbc-lock").read_text() == ""
     info = json.loads((out / "com_step/hro/run.json").read_text())
     assert info["status"] == "ok" and info["variant"] == "hro"
     assert info["scenario"]["duration"] == 1.5 and info["packages"]["pin"] != "missing"

@@ -12,7 +12,6 @@ import io
 import json
 import logging
 import os
-import shutil
 import signal
 import subprocess
 import tempfile
@@ -32,8 +31,9 @@ from typer.testing import CliRunner
 
 from hwbc_cli.cli import app
 from hwbc_cli.errors import SimulationError
-from hwbc_cli.experiment.loop import LOG_EVERY
-from hwbc_cli.results.store import write_atomic
+from hwbc_cli.experiment.loop import LABELS, LOG_EVERY
+from hwbc_cli.results.store import run_status, write_atomic
+from hwbc_cli.results.timeseries import read_timeseries
 
 STARTUP_TIMEOUT = 180  # s until a run reports that it simulates; generous for slow machines
 RUN_TIMEOUT = 300
@@ -184,7 +184,7 @@ def test_compare_on_missing_empty_or_damaged_folder_is_exit_2(tmp_path):
     for name, expected in (
         ("missing", "missing: no such folder"),
         ("empty", "empty: no <scenario>/summary.csv found"),
-        ("damaged", "damaged: cannot read the results"),
+        ("damaged", "damaged/x/summary.csv: empty file"),
     ):
         res = hwbc("compare", str(tmp_path / name))
         assert res.returncode == 2, res.stderr
@@ -261,44 +261,38 @@ def test_a_fall_is_recorded_with_time_and_reason_and_the_batch_goes_on(tmp_path)
     assert (out / "com_step" / "summary.csv").is_file()
 
 
-@pytest.fixture
-def broken_robots(tmp_path) -> Path:
-    """A robots folder: toro, and `broken`, whose robot.yaml is fine but whose MJCF does not parse."""
-    root = tmp_path / "robots"
-    shutil.copytree(ROOT / "robots" / "toro", root / "toro")
-    (root / "broken").mkdir()
-    spec = (root / "toro" / "robot.yaml").read_text().replace("name: toro", "name: broken")
-    (root / "broken" / "robot.yaml").write_text(spec)
-    (root / "broken" / "toro.xml").write_text("<mujoco><worldbody><body")
-    (root / "broken" / "scene.xml").write_text("<mujoco/>")
-    return root
+def test_an_exception_in_one_run_is_recorded_as_error_and_the_others_finish(tmp_path, monkeypatch):
+    """An exception inside a run (here injected into the run loop of one scenario at t = 0.2 s) ends
+    that run `error`, with its rows until then; the batch goes on. (A broken robot is no longer such a
+    case: it is bad input, refused before anything is written, tests/model/test_robot_validation.py.)"""
+    from hwbc_cli.experiment import loop
+    from hwbc_cli.experiment.scenario import load_scenario
+    from hwbc_cli.run.base import run_batch
 
+    tick = loop._Run.tick
 
-def test_an_exception_in_one_run_is_recorded_as_error_and_the_others_finish(
-    tmp_path, broken_robots, monkeypatch
-):
-    monkeypatch.setenv("HWBC_ROBOTS", str(broken_robots))  # hwbc(...) passes the environment on
-    batch = tmp_path / "batch"
-    batch.mkdir()
-    short_scenario(tmp_path, **{"name: com_step": "name: a_broken", "robot: toro": "robot: broken"}).rename(
-        batch / "a_broken.yaml"
-    )
-    short_scenario(tmp_path).rename(batch / "b_ok.yaml")
+    def failing(self, k):
+        if self.scenario.name == "a_broken" and k == self.n_settle + 200:
+            raise ValueError("injected")
+        return tick(self, k)
+
+    monkeypatch.setattr(loop._Run, "tick", failing)
+    broken = load_scenario(short_scenario(tmp_path, "a.yaml", **{"name: com_step": "name: a_broken"}))
+    ok = load_scenario(short_scenario(tmp_path))
     out = tmp_path / "out"
-    res = hwbc("run", str(batch), "--variant", "hro", "--variant", "int_over_com", "--out", str(out))
-    assert res.returncode == 1, res.stderr
-    assert "Traceback" not in res.stderr
+    pairs = [(s, v) for s in (broken, ok) for v in ("hro", "int_over_com")]
+    records = run_batch(pairs, out)
+    assert [r.status for r in records] == ["error", "error", "ok", "ok"]
     for v in ("hro", "int_over_com"):
         info = _run_json(out / "a_broken" / v)
-        assert info["status"] == "error" and "toro.xml" in info["reason"], info["reason"]
+        assert info["status"] == "error" and info["reason"] == "ValueError at t = 0.200 s: injected"
         assert "Traceback" in info["traceback"]  # for the user who wants it, not on the terminal
+        ts = read_timeseries(out / "a_broken" / v / "timeseries.csv")
+        assert len(ts) == info["timeseries_rows"] == (500 + 200) // LOG_EVERY  # every row before the error
         assert _run_json(out / "com_step" / v)["status"] == "ok"
-    assert _files(out / "a_broken") == ["hro/run.json", "int_over_com/run.json"]
-    assert list(pd.read_csv(out / "com_step" / "summary.csv")["variant"].unique()) == ["int_over_com", "hro"]
-    # --robot broken: the same per-run error for every run of the batch
-    res = hwbc("run", str(batch / "b_ok.yaml"), "--robot", "broken", "--variant", "hro", "--out", str(out))
-    assert res.returncode == 1
-    assert _run_json(out / "com_step" / "hro")["status"] == "error"
+    summary = pd.read_csv(out / "com_step" / "summary.csv")
+    assert list(summary["variant"].unique()) == ["int_over_com", "hro"]  # in the scenario's order
+    assert set(pd.read_csv(out / "a_broken" / "summary.csv")["status"]) == {"error"}
 
 
 @pytest.fixture(scope="module")
@@ -376,7 +370,7 @@ def _assert_valid_partial(vdir: Path, duration: float = 30.0) -> dict:
     assert info["status"] == "interrupted", info["reason"]
     assert info["ticks"] > 0 and info["t_end"] is not None and info["t_end"] < duration
     ts = pd.read_csv(vdir / "timeseries.csv")
-    assert list(ts.columns)[:2] == ["t", "reference"] and list(ts.columns)[-1] == "tick_us"
+    assert list(ts.columns)[:2] == ["t", "reference"] and list(ts.columns)[-3:] == ["tick_us", *LABELS]
     # every logged tick, none half-written (the signal may land between a tick and its row)
     assert 0 <= -(-info["ticks"] // LOG_EVERY) - len(ts) <= 1
     assert not ts.drop(columns=["relaxed"]).isna().any().any()
@@ -418,7 +412,7 @@ def test_a_signal_in_a_parallel_batch_stops_every_running_run_and_starts_no_new_
     assert "Traceback" not in stderr
 
 
-def test_a_killed_run_leaves_no_file_that_looks_complete(tmp_path):
+def test_a_killed_run_leaves_its_flushed_rows_and_a_run_json_that_is_not_ok(tmp_path):
     scenario = short_scenario(tmp_path)
     out = tmp_path / "out"
     assert hwbc("run", str(scenario), "--variant", "hro", "--out", str(out)).returncode == 0
@@ -427,9 +421,13 @@ def test_a_killed_run_leaves_no_file_that_looks_complete(tmp_path):
     cli.wait_simulating()
     cli.proc.send_signal(signal.SIGKILL)
     cli.finish()
-    # the earlier run's files went when the new run started, the new ones were never written
-    assert not [f for f in _files(out) if not f.startswith("com_step/hro/.")], _files(out)
-    assert not (out / "com_step" / "hro" / "timeseries.csv").exists()
+    vdir = out / "com_step" / "hro"
+    # the earlier run's files went when the new run started; the new run says it never finished
+    info = _run_json(vdir)
+    assert info["status"] == "running" and info["writer"]["pid"] == cli.proc.pid
+    assert run_status(info)[0] == "interrupted"  # its process is gone
+    assert not (out / "com_step" / "summary.csv").exists()
+    assert read_timeseries(vdir / "timeseries.csv")["t"].is_monotonic_increasing
 
 
 def test_write_atomic_keeps_the_old_file_when_writing_fails(tmp_path):
@@ -480,7 +478,7 @@ def test_the_same_scenario_twice_gives_identical_results_but_for_tick_times(tmp_
     ts_a, ts_b = ((d / "hro" / "timeseries.csv").read_text() for d in (a, b))
     assert _without_column(ts_a, "tick_us") == _without_column(ts_b, "tick_us")  # text, not a tolerance
     assert ts_a.splitlines()[0] == ts_b.splitlines()[0]
-    timing = ("started", "wall_time_s", "tick_us", "run_id")
+    timing = ("started", "wall_time_s", "tick_us", "run_id", "writer")
     info_a, info_b = ({k: v for k, v in _run_json(d / "hro").items() if k not in timing} for d in (a, b))
     assert info_a == info_b
 
