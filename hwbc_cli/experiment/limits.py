@@ -11,6 +11,7 @@ import math
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 LIMIT_MARGIN = 0.02  # rad: a joint closer than this to a stop counts as at its limit
 
@@ -26,14 +27,28 @@ class JointLimitMonitor:
         self.ticks = np.zeros(n, dtype=int)  # control periods spent within the margin
         self.first = np.full(n, math.nan)  # first time within the margin (scenario clock)
         self.sides: list[set[str]] = [set() for _ in range(n)]
-        self.closest = np.full(n, np.inf)  # smallest distance to a stop seen [rad]
+        self.lowest = np.full(n, np.inf)  # the extremes of each joint's angle seen so far [rad]
+        self.highest = np.full(n, -np.inf)
+        self._all = np.arange(n)
 
-    def update(self, t: float, theta: np.ndarray) -> None:
-        np.minimum(self.closest, np.minimum(theta - self.q_min, self.q_max - theta), out=self.closest)
+    @property
+    def closest(self) -> np.ndarray:
+        """Smallest distance to a stop seen per joint [rad]: min over t of min(θ − θ_min, θ_max − θ),
+        which is min(lowest − θ_min, θ_max − highest) exactly (subtracting a constant is monotonic)."""
+        return np.minimum(self.lowest - self.q_min, self.q_max - self.highest)
+
+    def update(self, t: float, theta: np.ndarray, index: np.ndarray | None = None) -> None:
+        """Every control period: the joint angles theta (theta[index] if an index is given, so the
+        caller can pass MuJoCo's whole qpos). One compiled pass over the joints: numpy's per-call
+        cost, six calls a tick, was a tenth of the controller's."""
+        if index is None:
+            index = self._all
+        if not _extremes(theta, index, self._lo, self._hi, self.lowest, self.highest):
+            return
+        theta = theta[index]  # rare: the bookkeeping only then
         below, above = theta < self._lo, theta > self._hi
-        hit = below | above
-        if hit.any():  # rare: the bookkeeping only then
-            for k in np.flatnonzero(hit):
+        if below.any() or above.any():
+            for k in np.flatnonzero(below | above):
                 if self.ticks[k] == 0:
                     self.first[k] = t
                 self.ticks[k] += 1
@@ -66,3 +81,20 @@ class JointLimitMonitor:
             for n, v in self.report()["touched"].items()
         ]
         return f"joints within {self.margin:g} rad of their limits: {', '.join(parts)}" if parts else ""
+
+
+@njit(cache=True, nogil=True)
+def _extremes(
+    x: np.ndarray, index: np.ndarray, lo: np.ndarray, hi: np.ndarray, lowest: np.ndarray, highest: np.ndarray
+) -> bool:
+    """lowest/highest updated in place with x[index]; whether any x[index] is outside [lo, hi]."""
+    hit = False
+    for k in range(index.shape[0]):
+        v = x[index[k]]
+        if v < lowest[k]:
+            lowest[k] = v
+        if v > highest[k]:
+            highest[k] = v
+        if v < lo[k] or v > hi[k]:
+            hit = True
+    return hit

@@ -90,6 +90,8 @@ class Sink(Protocol):
     the column names, `write` a block of rows at least every simulated second, `close` on every exit
     path. An error raised here ends the run `error`; what was written before stays."""
 
+    rows: int  # rows written so far; a write adds all its rows or none
+
     def open(self, columns: list[str]) -> None: ...
 
     def write(self, block: np.ndarray, labels: list[tuple[str, str]]) -> None: ...
@@ -114,6 +116,9 @@ class _Run:
         self.n_total = self.n_settle + round(scenario.duration / CONTROL_DT)
         self.limits = JointLimitMonitor(robot.joint_names, robot.q_range, CONTROL_DT)
         self.columns = columns(robot)
+        self.sensed = (
+            scenario.plant.sensing.active
+        )  # noise, quantization or delay between plant and controller
         self.sink = sink
         self.block = np.empty((FLUSH_ROWS, len(self.columns) - len(LABELS)))
         self.labels: list[tuple[str, str]] = []
@@ -141,32 +146,37 @@ class _Run:
         self.plant.step(res.tau)
         qpos, qvel = self.plant.measured_state()  # what the controller's sensors report
         self.q, self.v = self.robot.state_map.to_pin(qpos, qvel)
-        self.limits.update(round(self.plant.t, 9), self.plant.data.qpos[self.robot.state_map.qpos_idx])
+        self.limits.update(round(self.plant.t, 9), self.plant.data.qpos, self.robot.state_map.qpos_idx)
         return self.plant.fall_reason()
 
     def _log(self, t: float, signal: float, ref: Reference, res: TickResult) -> None:
         """One row into the block (numbers) and the labels (QP status, relaxed stages); a full block
-        goes to the sink."""
-        d, row, hands = res.dyn, self.block[len(self.labels)], self.robot.hands
-        row[0], row[1] = round(t, 6), signal
-        poses = [(ref.x_c, ref.R_c, d.x_c, d.R_c), *((*ref.hands[h], d.p[h], d.R[h]) for h in hands)]
-        i, errs = 2, []
+        goes to the sink. The row is one concatenation of its parts (each slice assignment would cost
+        a numpy call: this runs 200 times per simulated second)."""
+        d = res.dyn
+        poses = [
+            (ref.x_c, ref.R_c, d.x_c, d.R_c),
+            *((*ref.hands[h], d.p[h], d.R[h]) for h in self.robot.hands),
+        ]
+        parts: list[Any] = [(round(t, 6), signal)]
+        errs: list[tuple[float, float]] = []
         for p_d, R_d, p, R in poses:
-            row[i : i + 3], row[i + 3 : i + 6] = p_d, pin.log3(R_d)
-            row[i + 6 : i + 9], row[i + 9 : i + 12] = p, pin.log3(R)
-            errs.append((math.dist(p, p_d), rotation_angle(R, R_d)))
-            i += 12
-        for e in (*errs[1:], errs[0]):  # the hands', then the CoM's
-            row[i : i + 2] = e
-            i += 2
-        m = len(res.F_bal)
-        row[i : i + m], row[i + m : i + 2 * m] = res.F_bal, self.plant.contact_wrenches()
-        i += 2 * m
-        row[i : i + self.robot.n] = res.tau
-        i += self.robot.n
-        q, v = self.robot.state_map.to_pin(self.plant.data.qpos, self.plant.data.qvel)  # the true state
-        row[i : i + 7 + self.robot.n], row[i + 7 + self.robot.n : -1] = q, v
-        row[-1] = round(res.timing["tick"] * 1e6, 1)
+            parts += (p_d, pin.log3(R_d), p, pin.log3(R))
+            dx, dy, dz = (p - p_d).tolist()
+            errs.append((math.sqrt(dx * dx + dy * dy + dz * dz), rotation_angle(R, R_d)))
+        parts += (*errs[1:], errs[0])  # the hands', then the CoM's
+        q, v = self.q, self.v  # the true state: what the controller was given, unless sensing is modelled
+        if self.sensed:
+            q, v = self.robot.state_map.to_pin(self.plant.data.qpos, self.plant.data.qvel)
+        parts += (
+            res.F_bal,
+            self.plant.contact_wrenches(),
+            res.tau,
+            q,
+            v,
+            (round(res.timing["tick"] * 1e6, 1),),
+        )
+        self.block[len(self.labels)] = np.concatenate(parts)
         self.labels.append((res.qp_status, "+".join(res.relaxed)))
         self.rows += 1
         if len(self.labels) == FLUSH_ROWS:
@@ -178,11 +188,16 @@ class _Run:
         if not n:
             return
         block, labels = self.block[:n].copy(), self.labels
-        self.labels = []
         if self.sink is None:
             self.blocks.append((block, labels))
-        else:
+            self.labels = []
+            return
+        before = self.sink.rows
+        try:
             self.sink.write(block, labels)
+        finally:  # an interruption before the write keeps the rows for the last flush; after it, not
+            if self.sink.rows - before >= n:
+                self.labels = []
 
     def outcome(self, out: Outcome) -> None:
         """Fill `out` with what this run has produced so far."""

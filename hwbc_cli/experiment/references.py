@@ -21,20 +21,37 @@ class References:
         self.base = base
         refs = scenario.references
         frames = ["com", *hands]
-        self.pos = {f: position_offset(refs[f].position) for f in frames if f in refs}
-        self.rot = {f: rotation_offset(refs[f].orientation) for f in frames if f in refs}
+        # only the frames that move: a constant reference is the captured pose, with nothing to add
+        self.pos = {
+            f: position_offset(refs[f].position)
+            for f in frames
+            if f in refs and refs[f].position.kind != "constant"
+        }
+        self.rot = {
+            f: rotation_offset(refs[f].orientation)
+            for f in frames
+            if f in refs and refs[f].orientation.kind != "constant"
+        }
         _, self.signal = primary_signal(scenario)
+        self._moving_hands = [h for h in hands if h in self.pos or h in self.rot]
 
     def at(self, t: float) -> Reference:
+        """The references at time t: only the frames that have a trajectory are computed."""
         b = self.base
-
-        def pose(frame: str, p0: np.ndarray, R0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            p = p0 + self.pos[frame](t) if frame in self.pos else p0
-            R = pin.exp3(self.rot[frame](t)) @ R0 if frame in self.rot else R0
-            return p, R
-
-        x_c, R_c = pose("com", b.x_c, b.R_c)
-        hands = {h: pose(h, *b.hands[h]) for h in b.hands}
+        x_c, R_c, hands = b.x_c, b.R_c, b.hands
+        if "com" in self.pos:
+            x_c = x_c + self.pos["com"](t)
+        if "com" in self.rot:
+            R_c = pin.exp3(self.rot["com"](t)) @ R_c
+        if self._moving_hands:
+            hands = dict(hands)
+            for h in self._moving_hands:
+                p, R = hands[h]
+                if h in self.pos:
+                    p = p + self.pos[h](t)
+                if h in self.rot:
+                    R = pin.exp3(self.rot[h](t)) @ R
+                hands[h] = (p, R)
         return Reference(x_c=x_c, R_c=R_c, hands=hands, theta=b.theta)
 
 

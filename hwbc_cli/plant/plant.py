@@ -56,6 +56,12 @@ class Plant:
         self._contact_sites = sites
         self._contact_bodies = [int(self.model.site_bodyid[s]) for s in sites]
         self._slot_of_body = {body: k for k, body in enumerate(self._contact_bodies)}
+        self._root_of_body = {body: int(self.model.body_rootid[body]) for body in self._contact_bodies}
+        cartesian = (
+            mujoco.mjtEq.mjEQ_CONNECT,
+            mujoco.mjtEq.mjEQ_WELD,
+        )  # joint or tendon ones act in joint space
+        self._cartesian_equality = bool(np.isin(self.model.eq_type, [int(e) for e in cartesian]).any())
         self._geom_body = self.model.geom_bodyid.tolist()
         self._c6 = np.zeros(6)  # mj_contactForce's output
         self.falls = FallCheck(
@@ -112,8 +118,42 @@ class Plant:
         """Measured wrench of the environment on each contact, (force; moment) in its contact frame
         at the frame's origin. Stacked in the order of the contact set: (6ψ,).
 
-        Plain floats, not numpy: a handful of contacts of 3-vectors, where numpy's per-call cost
-        would be most of the time (this runs for every logged row)."""
+        From MuJoCo's external force on each contact body (mj_rnePostConstraint: one C call, all
+        contacts of the body summed) less what the plant applies itself (xfrc_applied, a load on a
+        foot); with connect or weld equalities, which that force would include, contact by contact
+        (`contact_wrenches_by_contact`, equal to round-off). Plain floats, not numpy: numpy's per-call
+        cost on 3-vectors would be most of the time, and this runs for every logged row."""
+        if self._cartesian_equality:
+            return self.contact_wrenches_by_contact()
+        m, d = self.model, self.data
+        mujoco.mj_rnePostConstraint(m, d)  # cfrc_ext: (torque about c, force) in W; c the subtree CoM
+        out = np.zeros(6 * len(self._contact_sites))
+        for k, (site, body) in enumerate(zip(self._contact_sites, self._contact_bodies, strict=True)):
+            tx, ty, tz, fx, fy, fz = d.cfrc_ext[body].tolist()
+            cx, cy, cz = d.subtree_com[self._root_of_body[body]].tolist()
+            ax, ay, az, ux, uy, uz = d.xfrc_applied[body].tolist()  # force (a), torque (u) at the CoM
+            if ax or ay or az or ux or uy or uz:
+                px, py, pz = d.xipos[body].tolist()
+                rx, ry, rz = px - cx, py - cy, pz - cz
+                fx, fy, fz = fx - ax, fy - ay, fz - az
+                tx, ty, tz = (
+                    tx - ux - (ry * az - rz * ay),
+                    ty - uy - (rz * ax - rx * az),
+                    tz - uz - (rx * ay - ry * ax),
+                )
+            ox, oy, oz = d.site_xpos[site].tolist()
+            rx, ry, rz = cx - ox, cy - oy, cz - oz  # the moment about the contact frame's origin
+            mx, my, mz = tx + (ry * fz - rz * fy), ty + (rz * fx - rx * fz), tz + (rx * fy - ry * fx)
+            r = d.site_xmat[site].tolist()  # row-major R: W ← site; out = Rᵀ w
+            out[6 * k : 6 * k + 6] = (
+                r[0] * fx + r[3] * fy + r[6] * fz, r[1] * fx + r[4] * fy + r[7] * fz, r[2] * fx + r[5] * fy + r[8] * fz,
+                r[0] * mx + r[3] * my + r[6] * mz, r[1] * mx + r[4] * my + r[7] * mz, r[2] * mx + r[5] * my + r[8] * mz,
+            )  # fmt: skip
+        return out
+
+    def contact_wrenches_by_contact(self) -> np.ndarray:
+        """contact_wrenches summed contact by contact (mj_contactForce of each contact touching a
+        contact body): the reference, and the way with equality constraints."""
         m, d = self.model, self.data
         n = d.ncon
         acc = [[0.0] * 6 for _ in self._contact_sites]  # per contact: force, moment about W's origin

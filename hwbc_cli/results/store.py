@@ -38,7 +38,7 @@ from hwbc_cli.experiment.loop import LOG_EVERY, Outcome
 from hwbc_cli.experiment.scenario import Scenario
 from hwbc_cli.results import provenance
 from hwbc_cli.results.metrics import summarize
-from hwbc_cli.results.timeseries import FLOAT_FORMAT, TimeseriesWriter, read_timeseries
+from hwbc_cli.results.timeseries import FLOAT_FORMAT, TimeseriesWriter, read_timeseries, signals_held
 
 log = logging.getLogger(__name__)
 __all__ = ["FLOAT_FORMAT", "ResultsStore", "RunRecord", "run_status", "scenario_hash", "write_atomic"]
@@ -78,11 +78,11 @@ def write_atomic(path: Path, data: str | bytes) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = temporary_name(path)
     try:
-        with open(tmp, "wb") as fh:
+        with signals_held(), open(tmp, "wb") as fh:  # an interruption waits for the rename
             fh.write(data.encode() if isinstance(data, str) else data)
             fh.flush()
             os.fsync(fh.fileno())
-        os.replace(tmp, path)
+            os.replace(tmp, path)
     except BaseException:  # also KeyboardInterrupt: no temporary file is left behind
         tmp.unlink(missing_ok=True)
         raise

@@ -9,8 +9,11 @@ FLOAT_FORMAT)` writes: numbers with 9 significant digits, an empty field for NaN
 
 from __future__ import annotations
 
+import contextlib
 import io
 import os
+import signal
+from collections.abc import Iterator
 from pathlib import Path
 from typing import IO
 
@@ -20,10 +23,26 @@ import pandas as pd
 from hwbc_cli.experiment.loop import LABELS
 
 FLOAT_FORMAT = "%.9g"  # every CSV hwbc writes: 9 significant digits
+_STOPS = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
+
+
+@contextlib.contextmanager
+def signals_held() -> Iterator[None]:
+    """Ctrl-C, SIGTERM and SIGHUP wait until the block is done (then they arrive as usual): a write
+    and the count of what it wrote can never be torn apart by an interruption."""
+    try:
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, _STOPS)
+    except (AttributeError, OSError, ValueError):  # no POSIX signal masks here
+        old = None
+    try:
+        yield
+    finally:
+        if old is not None:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 class TimeseriesWriter:
-    """Streams one run's rows into `path` (truncated at open)."""
+    """Streams one run's rows into `path` (truncated at open). `rows` counts the rows written."""
 
     def __init__(self, path: Path) -> None:
         self.path = Path(path)
@@ -37,7 +56,8 @@ class TimeseriesWriter:
         self._fd = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | os.O_CLOEXEC, 0o644)
         numbers = len(columns) - len(LABELS)
         self._row = ",".join([FLOAT_FORMAT] * numbers + ["%s"] * len(LABELS)) + "\n"
-        self._write(",".join(_field(c) for c in columns) + "\n")
+        with signals_held():
+            self._write(",".join(_field(c) for c in columns) + "\n")
 
     def write(self, block: np.ndarray, labels: list[tuple[str, str]]) -> None:
         """One block of rows: numbers (rows × columns before the labels) and the labels per row."""
@@ -49,8 +69,9 @@ class TimeseriesWriter:
                 lines.append(",".join(["" if x != x else FLOAT_FORMAT % x for x in row] + list(text)) + "\n")
             else:
                 lines.append(fmt % (*row, *text))
-        self._write("".join(lines))
-        self.rows += len(lines)
+        with signals_held():  # `rows` always counts exactly the rows in the file
+            self._write("".join(lines))
+            self.rows += len(lines)
 
     def close(self) -> None:
         """Sync to disk and close (again: nothing)."""

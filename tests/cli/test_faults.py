@@ -274,6 +274,7 @@ class _Blocks:
     def __init__(self) -> None:
         self.blocks: list[int] = []
         self.closed = 0
+        self.rows = 0
 
     def open(self, columns: list[str]) -> None:
         self.columns = columns
@@ -281,6 +282,7 @@ class _Blocks:
     def write(self, block, labels) -> None:
         assert len(block) == len(labels)
         self.blocks.append(len(block))
+        self.rows += len(block)
 
     def close(self) -> None:
         self.closed += 1
@@ -293,6 +295,27 @@ def test_a_sink_gets_a_block_every_simulated_second_and_the_run_keeps_nothing(tm
     assert out.status == "ok" and out.timeseries is None  # nothing kept in memory
     assert sink.blocks == [FLUSH_ROWS, FLUSH_ROWS] and out.rows == 2 * FLUSH_ROWS
     assert sink.closed == 1
+
+
+class _InterruptedOnce(TimeseriesWriter):
+    """The first block's write is interrupted before anything reaches the file (Ctrl-C while the
+    rows are formatted)."""
+
+    def write(self, block, labels) -> None:
+        if not getattr(self, "interrupted", False):
+            self.interrupted = True
+            raise KeyboardInterrupt("SIGINT")
+        super().write(block, labels)
+
+
+def test_an_interruption_during_a_flush_loses_no_row_and_duplicates_none(tmp_path):
+    scenario = load_scenario(short_scenario(tmp_path))
+    sink = _InterruptedOnce(tmp_path / "timeseries.csv")
+    out = simulate(scenario, "hro", sink=sink)
+    assert out.status == "interrupted"
+    ts = read_timeseries(tmp_path / "timeseries.csv")
+    assert len(ts) == out.rows == FLUSH_ROWS == -(-len(out.tick_s) // LOG_EVERY)  # the block, once
+    _check_rows(ts, out.t_end)
 
 
 # -- one writer per folder -------------------------------------------------------------------------------
