@@ -386,7 +386,7 @@ def bench(
 def main() -> None:
     """Run the CLI: every error is one `error:` line (typer's usage errors too), Ctrl-C exits 1."""
     try:
-        code = app(standalone_mode=False)
+        code = app(standalone_mode=False, prog_name="hwbc")
     except typer.TyperException as exc:  # typer's own errors (a bad option): one line, not a box
         ctx = getattr(exc, "ctx", None)
         if type(exc).__name__ == "NoArgsIsHelpError":  # plain `hwbc`: the help

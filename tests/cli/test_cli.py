@@ -103,3 +103,35 @@ def test_a_cold_kernel_cache_is_compiled_once_with_a_note(tmp_path):
     assert "compiling the controller's kernels" in runs[0].stderr
     assert "compiling" not in runs[1].stderr
     assert list((tmp_path / "cache").rglob("*.nbi"))
+
+
+@pytest.mark.parametrize(
+    ("args", "expected"),
+    [
+        (("run", "--jobs", "0", "scenarios/com_step.yaml"), "hwbc run: Invalid value for '--jobs'"),
+        (("run", "--jobs", "two", "scenarios/com_step.yaml"), "hwbc run: Invalid value for '--jobs'"),
+        (("run", "--bogus", "scenarios/com_step.yaml"), "hwbc run: No such option: --bogus"),
+        (("run",), "hwbc run: Missing argument"),
+        (("bench", "--ticks", "5"), "hwbc bench: Invalid value for '--ticks'"),
+        (("nosuchcommand",), "hwbc: No such command 'nosuchcommand'"),
+    ],
+)
+def test_a_bad_option_is_one_error_line_with_exit_2(args, expected):
+    """typer draws a box of six lines for a usage error; hwbc says it in the one `error:` line that
+    every other bad input gets."""
+    res = hwbc(*args)
+    assert res.returncode == 2, res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"error: {expected}"), res.stderr
+    assert "--help" in lines[0] and "╭" not in res.stderr
+
+
+def test_the_results_table_is_whole_in_a_log_file(tmp_path):
+    """Not a terminal (stdout captured, as in a log): no cell is cut, however long the names."""
+    name = "a_scenario_name_well_over_fifteen_characters"
+    scenario = short_scenario(tmp_path, **{"name: com_step": f"name: {name}"})
+    out = tmp_path / "an_output_folder_with_a_long_name"
+    res = hwbc("run", str(scenario), "--variant", "hro", "--out", str(out), env={"COLUMNS": "80"})
+    assert res.returncode == 0, res.stderr
+    row = next(line for line in res.stdout.splitlines() if "hro" in line)
+    assert name in row and str(out / name / "hro") in row and "ok" in row

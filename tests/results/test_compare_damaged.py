@@ -387,15 +387,17 @@ def test_a_claim_on_a_quantity_the_summary_lacks_is_not_run_not_damage(tmp_path)
     assert _verdicts(res.stdout, "com_step") == ["not run", "held", "held"]
 
 
-def test_a_running_run_is_accepted_and_its_claims_are_invalid(tmp_path):
-    """run.json may say `running` (a run in progress, or killed by SIGKILL)."""
+@pytest.mark.parametrize("in_summary", ["running", "interrupted"])
+def test_a_running_run_json_is_accepted_and_its_claims_are_invalid(tmp_path, in_summary):
+    """run.json may say `running`: a run in progress (the summary says running), or one whose
+    process is gone, which the store summarizes as `interrupted` (store.run_status): both agree."""
     root = _copy(tmp_path)
     _edit_run(root, "hro", lambda i: i.update(status="running"))
     for line in (6, 7):
-        _set(root, line, "status", "running")
+        _set(root, line, "status", in_summary)
     res = hwbc("compare", str(root), "--format", "md")
     assert res.returncode == 0, res.stderr
-    assert _verdicts(res.stdout, "com_step") == ["invalid (hro running)"] * 3
+    assert _verdicts(res.stdout, "com_step") == [f"invalid (hro {in_summary})"] * 3
 
 
 def test_a_run_that_fell_before_t0_has_empty_statistics_and_invalid_claims(tmp_path):
@@ -411,18 +413,6 @@ def test_a_run_that_fell_before_t0_has_empty_statistics_and_invalid_claims(tmp_p
     assert res.returncode == 0, res.stderr
     assert "| com_step | hand_r_pos_err [m] | peak | 0.00134 | 0.0082 | nan (fell) |" in res.stdout
     assert _verdicts(res.stdout, "com_step") == ["invalid (hro fell)"] * 3
-
-
-def test_a_killed_run_still_running_in_run_json_is_interrupted_in_the_summary(tmp_path):
-    """A run.json left `running` by a process that is gone is summarized as `interrupted`
-    (store.run_status): the two agree."""
-    root = _copy(tmp_path)
-    _edit_run(root, "hro", lambda i: i.update(status="running"))
-    for line in (6, 7):
-        _set(root, line, "status", "interrupted")
-    res = hwbc("compare", str(root), "--format", "md")
-    assert res.returncode == 0, res.stderr
-    assert _verdicts(res.stdout, "com_step") == ["invalid (hro interrupted)"] * 3
 
 
 TOKENS = [
