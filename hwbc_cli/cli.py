@@ -358,28 +358,38 @@ def bench(
     variant: Annotated[
         list[str] | None, typer.Option(help="benchmark only this variant (repeatable)")
     ] = None,
+    robot: Annotated[
+        list[str] | None, typer.Option(help="benchmark only this robot (repeatable; default: every robot)")
+    ] = None,
     ticks: Annotated[int, typer.Option(min=100, help="ticks per phase (standing, after a CoM step)")] = 5000,
     backend: Annotated[str | None, typer.Option(help="QP backend (default: the controller's)")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="print JSON instead of a table")] = False,
     debug: Annotated[bool, typer.Option(help="show tracebacks")] = False,
 ) -> None:
-    """Controller tick per part (median, p99) and the closed-loop real-time factor, per variant."""
-    import dataclasses
+    """Controller tick per part (median, p99) and the closed-loop real-time factor, per robot and
+    variant, all advanced in lockstep (robots and variants compared under the same host phases)."""
     import json
 
-    from hwbc_cli.control.params import QP_BACKENDS, ControllerParams
+    from hwbc_cli.control.params import QP_BACKENDS
     from hwbc_cli.control.variants import VARIANTS, get_variant
     from hwbc_cli.experiment.bench import format_table, run_bench
+    from hwbc_cli.model.robot import load_robot
 
+    _logging(debug)
     try:
         for v in variant or []:
             get_variant(v)
         if backend is not None and backend not in QP_BACKENDS:
             raise HwbcError(f"--backend: '{backend}' is not one of {', '.join(QP_BACKENDS)}")
+        robots = [load_robot(r) for r in dict.fromkeys(robot or [])] or None
     except HwbcError as exc:
         raise _bad_input(exc, debug) from None
-    params = dataclasses.replace(ControllerParams(), qp_backend=backend) if backend else None
-    result = run_bench(variants=tuple(variant) if variant else VARIANTS, ticks=ticks, params=params)
+    result = run_bench(
+        variants=tuple(dict.fromkeys(variant)) if variant else VARIANTS,
+        ticks=ticks,
+        robots=robots,
+        backend=backend,
+    )
     typer.echo(json.dumps(result, indent=2) if json_out else format_table(result))
 
 

@@ -22,7 +22,7 @@ from hwbc_cli.control.tasks import Reference, Tasks
 from hwbc_cli.control.variants import VARIANTS, get_variant
 from hwbc_cli.control.wrench_qp import FixedWrenchQP, WrenchQP, WrenchQPError, WrenchSolution
 from hwbc_cli.model.constants import GRAVITY
-from hwbc_cli.model.robot import Robot, load_robot
+from hwbc_cli.model.robot import Robot, available_robots, load_robot
 
 __all__ = ["Controller", "Reference", "TickResult", "compile_kernels"]
 log = logging.getLogger(__name__)
@@ -149,11 +149,14 @@ class Controller:
             log.error("%s; %s (failed ticks so far: %d)", msg, action, self._failures)
 
 
-def compile_kernels(robot: Robot | str = "toro") -> float:
+def compile_kernels(robot: Robot | str | None = None) -> float:
     """One tick of every variant, so that numba compiles the kernels (kernels.py) for the argument
-    types the controller passes and caches them on disk. Returns the seconds it took (~10-25 s on a
-    new machine, < 1 s once cached). `make install` calls it."""
+    types the controller passes and caches them on disk (the types, not the robot, decide: any robot
+    will do; default the first of the robots folder). Returns the seconds it took (~10-25 s on a new
+    machine, < 1 s once cached). `make install` calls it."""
     t0 = time.perf_counter()
+    if robot is None:
+        robot = available_robots()[0]
     rob = load_robot(robot) if isinstance(robot, str) else robot
     q, v = rob.q_stand.copy(), np.zeros(rob.model.nv)
     for variant in VARIANTS:

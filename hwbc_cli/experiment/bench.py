@@ -33,7 +33,7 @@ from hwbc_cli.control.controller import Controller
 from hwbc_cli.control.params import ControllerParams, for_robot
 from hwbc_cli.control.variants import VARIANTS
 from hwbc_cli.model.constants import CONTROL_DT as DT
-from hwbc_cli.model.robot import Robot, load_robot
+from hwbc_cli.model.robot import Robot, available_robots, load_robot
 from hwbc_cli.plant.plant import Plant
 
 PHASES = ("stand", "com_step")
@@ -134,54 +134,69 @@ def run_bench(
     variants: Sequence[str] = VARIANTS,
     ticks: int = 5000,
     phases: Sequence[str] = PHASES,
-    robot: Robot | str = "toro",
-    params: ControllerParams | None = None,
+    robots: Sequence[Robot | str] | None = None,
+    backend: str | None = None,
     controller: Callable[..., Any] = Controller,
 ) -> dict[str, Any]:
-    """Per variant and phase: median/p99/max in µs of each part (PARTS) and the real-time factor.
+    """Per robot, variant and phase: median/p99/max in µs of each part (PARTS) and the real-time
+    factor. Every (robot, variant) run advances in lockstep with the others, so that robots and
+    variants are compared under the same host phases.
 
-    controller: the class to time (same constructor and tick as Controller), e.g. an older version
-    to compare with in the same process. Parts it does not report are left out.
+    robots: default every robot of the robots folder. backend: the QP backend instead of each
+    robot's (its gains stay the robot's). controller: the class to time (same constructor and tick as
+    Controller), e.g. an older version to compare with in the same process. Parts it does not report
+    are left out.
     """
-    rob = load_robot(robot) if isinstance(robot, str) else robot
-    params = params or for_robot(rob.spec)
+    robs = [load_robot(r) if isinstance(r, str) else r for r in (robots or available_robots())]
+    runs: dict[tuple[str, str], BenchRun] = {}
+    for rob in robs:
+        params = for_robot(rob.spec)
+        params = replace(params, qp_backend=backend) if backend else params
+        for variant in variants:
+            runs[(rob.name, variant)] = BenchRun(rob, variant, params, controller)
+    run_lockstep(list(runs.values()), ticks, phases)
     out: dict[str, Any] = {
         "machine": machine(),
-        "robot": rob.name,
-        "qp_backend": params.qp_backend,
+        "qp_backend": backend or for_robot(robs[0].spec).qp_backend,
         "ticks": ticks,
         "phases": list(phases),
-        "variants": {},
+        "robots": {
+            rob.name: {
+                "nv": int(rob.model.nv),
+                "variants": {v: runs[(rob.name, v)].result(phases) for v in variants},
+            }
+            for rob in robs
+        },
     }
-    for variant in variants:
-        run = BenchRun(rob, variant, params, controller)
-        run_lockstep([run], ticks, phases)
-        out["variants"][variant] = run.result(phases)
     return out
 
 
 def format_table(result: dict[str, Any]) -> str:
-    """Markdown table: one row per variant and phase, median / p99 in µs per part, and the RTF."""
+    """Markdown table: one row per robot, variant and phase, median / p99 in µs per part, and the RTF."""
     m = result["machine"]
-    head = (
-        f"robot {result['robot']}, backend {result['qp_backend']}, {result['ticks']} ticks per phase; "
-        f"{m['nproc']} × {m['cpu']}\n\n"
+    header = (
+        f"backend {result['qp_backend']}, {result['ticks']} ticks per phase; {m['nproc']} × {m['cpu']}\n\n"
     )
-    first = next(iter(result["variants"].values()))
+    first = next(iter(next(iter(result["robots"].values()))["variants"].values()))
     parts = [p for p in PARTS if p in first[result["phases"][0]]["parts"]]
     lines = [
-        "| variant | phase | " + " | ".join(parts) + " | RTF |",
-        "|---|---|" + "---:|" * (len(parts) + 1),
+        "| robot (nv) | variant | phase | " + " | ".join(parts) + " | RTF |",
+        "|---|---|---|" + "---:|" * (len(parts) + 1),
     ]
-    for variant, rv in result["variants"].items():
-        for phase in result["phases"]:
-            ph = rv[phase]
-            cells = [f"{ph['parts'][p]['median']:.0f} / {ph['parts'][p]['p99']:.0f}" for p in parts]
-            lines.append(
-                f"| {variant} | {phase} | " + " | ".join(cells) + f" | {ph['real_time_factor']:.1f} |"
-            )
-    notes = [f"{v}: {rv['fell']}" for v, rv in result["variants"].items() if rv["fell"]]
+    notes = []
+    for name, rr in result["robots"].items():
+        for variant, rv in rr["variants"].items():
+            for phase in result["phases"]:
+                ph = rv[phase]
+                cells = [f"{ph['parts'][p]['median']:.0f} / {ph['parts'][p]['p99']:.0f}" for p in parts]
+                lines.append(
+                    f"| {name} ({rr['nv']}) | {variant} | {phase} | "
+                    + " | ".join(cells)
+                    + f" | {ph['real_time_factor']:.1f} |"
+                )
+            if rv["fell"]:
+                notes.append(f"{name}/{variant}: {rv['fell']}")
     tail = "\n\ncells: median / p99 in µs; RTF = simulated time / summed loop time"
     if notes:
         tail += "\nfell: " + "; ".join(notes)
-    return head + "\n".join(lines) + tail + "\n"
+    return header + "\n".join(lines) + tail + "\n"

@@ -142,7 +142,7 @@ MIN_DIRECTION_NORM = 1e-6  # the length of an axis or direction before it is nor
 _HOUR = f"at most an hour: {MAX_DURATION / CONTROL_DT / 1e6:g} million control ticks"
 _BEFORE_END = "and before the end (duration)"
 _REACH = "a humanoid's reach"
-_TORQUE = "more than any humanoid joint's torque (TORO: at most 176 N·m)"
+_TORQUE = "more than any humanoid joint's torque (full-size humanoids: a few hundred N·m at most)"
 _GAIN = "a larger gain is a typo, not an experiment"
 _WEIGHT = "the QP is scaled by the square roots of its weights"
 _TURN = "std; an angle beyond half a turn is no measurement"
@@ -178,7 +178,7 @@ LIMITS: dict[str, Limits] = {
         MAX_MASS,
         strict=True,
         unit="kg",
-        why="more than twice TORO's 76.4 kg, more than a humanoid holds",
+        why="more than twice a full-size humanoid's mass, more than a humanoid holds",
     ),
     "loads.onset": Limits(0.0, MAX_DURATION, unit="s", why=_BEFORE_END),
     "controller.soft_weight_base": Limits(
@@ -197,7 +197,10 @@ LIMITS: dict[str, Limits] = {
     "plant.joint_damping": Limits(0.0, 1000.0, unit="N·m·s/rad", why="at 1 rad/s " + _TORQUE),
     "plant.joint_friction": Limits(0.0, MAX_JOINT_TORQUE, unit="N·m", why=_TORQUE),
     "plant.joint_armature": Limits(
-        0.0, 100.0, unit="kg·m²", why="more than the whole robot's inertia about its feet (TORO: ~76 kg·m²)"
+        0.0,
+        100.0,
+        unit="kg·m²",
+        why="more than a whole humanoid's inertia about its feet (~100 kg·m² at most)",
     ),
     "plant.model_error.mass": Limits(0.0, 1.0, why="a relative std: 100 %"),
     "plant.model_error.com": Limits(0.0, 1.0, unit="m", why="std; a CoM a metre off is outside any link"),
