@@ -2,22 +2,26 @@
 # CoM frame C.
 # From the paper: 5 kg weights attached to the right and to the left hand, unknown to the controller.
 # Open choices: both loads act from t = 1 s on, as a static 5 kg * 9.81 m/s^2 = 49.05 N downward force at each
-# hand frame applied to the plant only (the controller does not know it; the hand references stay constant).
+# hand frame (on TORO; other robots: see `loads`) applied to the plant only (the controller does not know it;
+# the hand references stay constant).
 # The run lasts 10 s so the steady state is reached; it is taken as the mean over the last 2 s.
 name: hand_loads
 paper: "Fig. 7 (experiment)"
 description: >-
-  5 kg hang at each hand from t = 1 s on. Expected: HRO and Int-over-CoM have negligible steady-state CoM
-  error; CoM-over-Int a large one.
+  The robot's hand_payload (TORO: the paper's 5 kg) hangs at each hand from t = 1 s on. Expected: HRO and
+  Int-over-CoM have negligible steady-state CoM error; CoM-over-Int a large one.
 robot: toro
 variants: [int_over_com, com_over_int, hro]
 settle_time: 2.0
 duration: 10.0
 evaluate: [com_pos_err, com_rot_err]
 steady_state_window: 2.0
+# The load relative to the robot: `{hand_payload: 1.0}` is 1.0 x the robot's hand_payload (robot.yaml): on
+# TORO the paper's 5 kg (49.05 N at each hand); on a robot whose arms cannot hold 5 kg, what its robot.yaml
+# derives from its torque limits (Talos: 2.06 kg, robots/talos/README.md). run.json records the kg applied.
 loads:
-  - {frame: hand_r, mass: 5.0, onset: 1.0}
-  - {frame: hand_l, mass: 5.0, onset: 1.0}
+  - {frame: hand_r, mass: {hand_payload: 1.0}, onset: 1.0}
+  - {frame: hand_l, mass: {hand_payload: 1.0}, onset: 1.0}
 # The paper ran this one on the real TORO, whose joints have friction (the paper names it as the dominant
 # coupling, Sec. III). The simulated plant models it, unknown to the controller: 5 N·m of Coulomb friction
 # (MuJoCo frictionloss) and 2 N·m·s/rad of viscous damping on every joint (README, "Deviations from the

@@ -17,6 +17,9 @@ has a physical range, given here and in `LIMITS` (why each bound: below)::
     loads:                          # static masses (plant/disturbances.StaticLoad); the plant feels them, the controller not
       - {frame*: hand_r, mass*: 5.0, onset: 1.0}    # a role, contact, site or body of the robot;
                                                     # 0 < kg <= 200; 0 <= s < duration, default 0
+      - {frame*: hand_l, mass*: {hand_payload: 1.0}}  # relative to the robot: k times its robot.yaml
+                                                    # hand_payload [kg], 0 < k <= 10 (the product
+                                                    # 0 < kg <= 200 too); the kg are what run.json records
     controller:                     # overrides of params.ControllerParams (defaults: the robot's, else Table II)
       com_damping_z: damped         # params.COM_DAMPING_Z
       qp_backend: qpoases           # params.QP_BACKENDS
@@ -72,8 +75,11 @@ arithmetic stays finite, checked with the extreme values at the boundaries):
 - frequency <= 50 Hz: at least 20 control ticks (1 kHz) per period, far below Nyquist (500 Hz), and
   far above the tasks' bandwidth (K_c 1500 N/m on 76 kg: 0.7 Hz); a faster sine only makes it fall.
 - load mass <= 200 kg: robot.yaml does not state the robot's mass (the engines compute it), so a fixed
-  bound: more than twice TORO's 76.4 kg, more than any humanoid carries. f_min <= 200 kg · g = 1962 N
-  for the same reason (a contact cannot be made to press more than such a weight).
+  bound (model/spec.MAX_MASS, which bounds robot.yaml's hand_payload too): more than twice TORO's
+  76.4 kg, more than any humanoid carries. f_min <= 200 kg · g = 1962 N for the same reason (a contact
+  cannot be made to press more than such a weight). A load relative to the robot, {hand_payload: k}:
+  0 < k <= 10, a factor (the paper's experiment is k = 1); ten times what a robot's spec says a hand
+  carries is no experiment on it.
 - mu <= 10: dry friction is below ~1.5 (rubber on concrete ~1); at 10 the friction limit never binds.
 - gains <= 1e6 (a larger one is a typo); the QP weights Q_diag and soft_weight_base within 1e-6 .. 1e6:
   the QP is scaled by their square roots (Q_diag 5e-324 made TORO fall standing still).
@@ -119,7 +125,7 @@ from hwbc_cli.control.variants import VARIANTS
 from hwbc_cli.errors import ModelError, ScenarioError
 from hwbc_cli.experiment.quantities import QUANTITIES
 from hwbc_cli.model.constants import CONTROL_DT, GRAVITY
-from hwbc_cli.model.spec import ROLES, RobotSpec, load_spec, robots_dir
+from hwbc_cli.model.spec import MAX_MASS, ROLES, RobotSpec, load_spec, robots_dir
 from hwbc_cli.plant.disturbances import StaticLoad
 from hwbc_cli.plant.params import ModelMismatch, PlantParams, Sensing, TorqueInterface
 from hwbc_cli.yamlnodes import Limits, NodeReader, compose_file, field_name, join, show
@@ -129,7 +135,8 @@ MAX_BYTES = 1_000_000
 MAX_DURATION = 3600.0  # s: settle_time, duration and every time of a scenario
 MAX_REACH = 2.0  # m: position offsets and amplitudes
 MAX_FREQUENCY = 50.0  # Hz
-MAX_MASS = 200.0  # kg: a load; MAX_MASS · g bounds f_min
+# MAX_MASS (model/spec.py, 200 kg): a load; MAX_MASS · g bounds f_min
+MAX_PAYLOAD_FACTOR = 10.0  # a load relative to the robot: k times its robot.yaml hand_payload
 MAX_FORCE = MAX_MASS * GRAVITY  # N
 MAX_GAIN = 1.0e6  # a gain or QP weight above this is a typo, not an experiment
 MIN_WEIGHT = 1.0e-6  # the smallest QP weight (Q_diag, soft_weight_base)
@@ -179,6 +186,12 @@ LIMITS: dict[str, Limits] = {
         strict=True,
         unit="kg",
         why="more than twice a full-size humanoid's mass, more than a humanoid holds",
+    ),
+    "loads.mass.hand_payload": Limits(
+        0.0,
+        MAX_PAYLOAD_FACTOR,
+        strict=True,
+        why="a factor of the robot's hand_payload (the paper's load is 1); ten times it is no experiment",
     ),
     "loads.onset": Limits(0.0, MAX_DURATION, unit="s", why=_BEFORE_END),
     "controller.soft_weight_base": Limits(
@@ -592,8 +605,33 @@ class _Reader(NodeReader):
         if "onset" in entry:
             self.attempt(None, self.before_end, entry["onset"], po, onset, duration)
         target = self.opt(entry, "frame", None, self.load_target, join(path, "frame"), spec)
-        mass = self.opt(entry, "mass", None, self.num, join(path, "mass"), "loads.mass")
+        mass = self.opt(entry, "mass", None, self.load_mass, join(path, "mass"), spec)
         return StaticLoad(target, mass, onset) if target is not None and mass is not None else None
+
+    def load_mass(self, node: Node, path: str, spec: RobotSpec | None) -> float | None:
+        """kg, or {hand_payload: k}: k times the robot's robot.yaml hand_payload (None if the robot is bad)."""
+        if not isinstance(node, MappingNode):
+            return self.num(node, path, "loads.mass")
+        entry = self.mapping(node, path, ("hand_payload",), ("hand_payload",))
+        pk = join(path, "hand_payload")
+        k = self.opt(entry, "hand_payload", None, self.num, pk, "loads.mass.hand_payload")
+        if k is None or spec is None:  # a problem is noted (the factor's, or the robot's)
+            return None
+        if spec.hand_payload is None:
+            self.fail(
+                entry["hand_payload"], pk,
+                f"robot {spec.name} states no hand_payload: {spec.path} lacks the key "
+                "(the load per hand in kg, model/spec.py); add it there or give the mass in kg",
+            )  # fmt: skip
+        mass = k * spec.hand_payload
+        lim = LIMITS["loads.mass"]
+        if not 0.0 < mass <= MAX_MASS:
+            self.fail(
+                entry["hand_payload"], pk,
+                f"{k:g} x robot {spec.name}'s hand_payload {spec.hand_payload:g} kg = {mass:g} kg "
+                f"is outside the range of a load ({lim.describe('mass')})",
+            )  # fmt: skip
+        return mass
 
     def claims(self, node: Node, evaluate: tuple[str, ...]) -> tuple[Claim, ...]:
         """A claim may name variants the file does not run (then `hwbc compare` says `not run`)."""

@@ -17,6 +17,10 @@ Schema (keys marked * are required; unknown keys are errors, every error is a Mo
     locked_joints: {neck_z: 0.0}     # joints the controller model fixes at a value [rad]
     torque_limits*: {r_hip_z: 130.0} # N·m > 0, one per actuated joint (every joint not locked)
     standing_posture: {r_knee_y: 1.0}  # rad; joints not named stand at 0
+    hand_payload: 5.0                # 0 < kg <= MAX_MASS (200): the load each hand carries in the paper's
+                                     # load experiments; a scenario's load `mass: {hand_payload: k}`
+                                     # is k times it (experiment/scenario.py). Optional: without it,
+                                     # a scenario must give such loads in kg
 
 `load_spec` reads robot.yaml alone (the scenario reader uses it). `check_mjcf_names` checks the spec
 against the names in the robot file's XML (`RobotSpec.mjcf_names`, no engine): every frame and
@@ -47,10 +51,14 @@ from hwbc_cli.yamlnodes import NodeReader, compose_file, join
 ROLES = ("hand_r", "hand_l")  # the interaction frames a scenario can address (hand_r_pos_err …)
 DEFAULT_MU = 0.4  # Table II
 DEFAULT_F_MIN = 50.0  # N, Table II
+# kg: the largest mass a robot file or a scenario can hang on a robot (a load, hand_payload): more than
+# twice a full-size humanoid's mass, more than a humanoid holds (robot.yaml does not state the robot's
+# mass, the engines compute it). experiment/scenario.py bounds its loads with it.
+MAX_MASS = 200.0
 MAX_BYTES = 1_000_000
 _TOP_KEYS = (
     "name", "description", "robot_file", "scene_file", "frames", "contacts", "gains",
-    "locked_joints", "torque_limits", "standing_posture",
+    "locked_joints", "torque_limits", "standing_posture", "hand_payload",
 )  # fmt: skip
 _REQUIRED = ("name", "robot_file", "scene_file", "frames", "contacts", "torque_limits")
 _NAME_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_-]{0,63}\Z")
@@ -92,6 +100,7 @@ class RobotSpec:
     torque_limits: dict[str, float]
     standing_posture: dict[str, float]
     lines: dict[str, int] = field(repr=False)  # field path → line in robot.yaml
+    hand_payload: float | None = None  # kg: the load per hand of the paper's load experiments, if given
 
     def where(self, path: str) -> str:
         """``file:line: path`` for a message about a field of this file."""
@@ -198,7 +207,13 @@ class _SpecReader(NodeReader):
             torque_limits=self.table(top, "torque_limits", 0.0),
             standing_posture=self.table(top, "standing_posture", None),
             lines=self.lines,
+            hand_payload=self.payload(top["hand_payload"]) if "hand_payload" in top else None,
         )
+
+    def payload(self, node: Node) -> float:
+        """hand_payload: 0 < kg <= MAX_MASS."""
+        why = "the load each hand carries in the paper's load experiments; no scenario hangs more"
+        return self.number(node, "hand_payload", 0.0, strict=True, high=MAX_MASS, unit="kg", why=why)
 
     def contacts(self, node: Node) -> ContactSet:
         if not isinstance(node, MappingNode) or not node.value:

@@ -24,6 +24,13 @@ locked_joints:
   head_2_joint: 0.0
   gripper_left_joint: 0.0
   gripper_right_joint: 0.0
+# kg: the load each hand carries in the paper's load experiments (TORO: the paper's 5 kg). Rule: the largest
+# mass that, hanging at each hand (both at once) at the standing posture below, keeps every joint between
+# the base and a hand at or below 0.8 of its torque limit together with what holding the posture already
+# needs (static, pinocchio: |g(q) + m J^T (0, 0, 9.81)| <= 0.8 tau_max), rounded down to 0.01 kg. That mass
+# is 2.068 kg, set by the elbows (arm_4: 0.49 of 17.86 N·m standing, 0.80 with it); arm_2 allows 2.24 kg.
+# 5 kg asks 1.24x the elbow's limit (README.md). tests/experiment/test_relative_loads.py checks the rule.
+hand_payload: 2.06
 torque_limits:  # N·m, the URDF's <limit effort> (generate.py refuses other values)
   torso_1_joint: 78.0
   arm_left_1_joint: 44.64

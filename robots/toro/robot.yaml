@@ -12,6 +12,7 @@ contacts:  # the default contact set, in the QP's order: each sole's frame and C
   sole_r: {frame: sole_r, x: [-0.07, 0.13], y: [-0.045, 0.045], mu: 0.4, f_min: 50.0}
   sole_l: {frame: sole_l, x: [-0.07, 0.13], y: [-0.045, 0.045], mu: 0.4, f_min: 50.0}
 locked_joints: {neck_z: 0.0, neck_y: 0.0}
+hand_payload: 5.0  # kg: the load each hand carries in the paper's load experiments (Fig. 7: 5 kg on TORO)
 torque_limits:
   r_hip_z: 130.0
   r_hip_x: 176.0

@@ -24,6 +24,7 @@ SHIPPED = ("com_step", "com_rotation", "hand_step", "hand_trajectory", "hand_loa
 SPEC = (
     "robot_file: r.xml\nscene_file: r.xml\nframes: {hand_r: hand_r, hand_l: hand_l}\n"
     "contacts: {sole_r: {frame: sole_r, x: [-0.1, 0.1], y: [-0.05, 0.05]}}\ntorque_limits: {j: 1.0}\n"
+    "hand_payload: 5.0\n"
 )
 MJCF = '<mujoco><worldbody><body name="torso"><site name="hand_r"/><site name="tip"/></body></worldbody></mujoco>'
 
