@@ -36,10 +36,13 @@ lint: $(STAMP)  ## ruff lint + format check, mypy, import-linter contracts (the 
 
 check: lint test  ## lint + types + tests
 
-reproduce-figures: $(STAMP)  ## run every paper scenario with all variants; write results/ and the figures
+reproduce-figures: $(STAMP)  ## every paper scenario, all variants, on TORO (results/) and Talos (results/talos/)
 	$(VENV)/bin/hwbc run scenarios/ --out results --jobs 2
 	$(VENV)/bin/hwbc compare results --format md > results/comparison.md
+	$(VENV)/bin/hwbc run scenarios/ --robot talos --out results/talos --jobs 2
+	$(VENV)/bin/hwbc compare results/talos --format md > results/talos/comparison.md
 	@cat results/comparison.md
+	@echo; echo "## Talos"; echo; cat results/talos/comparison.md
 
 bench: $(STAMP)  ## controller tick and closed-loop benchmarks
 	$(VENV)/bin/hwbc bench

@@ -142,8 +142,8 @@ def list_robots(
     if not names:
         raise _bad_input(HwbcError(f"no robots in {root} (a robot is a folder with robot.yaml)"), debug)
     table = Table(title=f"robots in {root}")
-    for col in ("robot", "actuated joints", "mass [kg]", "standing height [m]", "joints"):
-        table.add_column(col)
+    for col in ("robot", "actuated joints", "mass [kg]", "height, joints straight [m]", "joints"):
+        table.add_column(Text(col))  # Text: "[kg]" is not rich markup
     for name in names:
         try:
             robot = load_robot(name, root)
@@ -173,11 +173,14 @@ def _load(paths: list[Path], debug: bool, robot: str | None = None) -> list[Scen
 @app.command()
 def validate(
     scenarios: Annotated[list[Path], typer.Argument(help="scenario files or folders")],
+    robot: Annotated[
+        str | None, typer.Option(help="robot to check them with instead of the scenario's")
+    ] = None,
     debug: Annotated[bool, typer.Option(help="show tracebacks")] = False,
 ) -> None:
-    """Check scenario files against the schema without running them."""
+    """Check scenario files (and their robots) without running them."""
     _logging(debug)
-    for s in _load(scenarios, debug):
+    for s in _load(scenarios, debug, robot):
         console.print(f"{s.path}: ok ({s.name}, {s.robot}, {', '.join(s.variants)}, {s.duration:g} s)")
 
 

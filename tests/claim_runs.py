@@ -15,8 +15,9 @@ from hwbc_cli.run.base import run_batch
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def run_folder(folder: Path, out: Path) -> tuple[list[RunRecord], pd.DataFrame]:
-    scenarios = load_scenarios([folder], robots_dir())
+def run_folder(folder: Path, out: Path, robot: str | None = None) -> tuple[list[RunRecord], pd.DataFrame]:
+    """Every scenario of the folder with all its variants (on `robot` instead of the scenarios' own)."""
+    scenarios = load_scenarios([folder], robots_dir(), robot=robot)
     records = run_batch([(s, v) for s in scenarios for v in s.variants], out, executor=2)
     summary, _ = load_results(out)
     return records, summary
