@@ -29,3 +29,21 @@ def value(summary: pd.DataFrame, scenario: str, variant: str, quantity: str, sta
     ]
     assert len(row) == 1, (scenario, variant, quantity)
     return float(row[stat].iloc[0])
+
+
+# Drift guard: a fresh run must reproduce the committed summaries. Runs are deterministic on one
+# machine (bit-identical); the tolerance allows other BLAS builds and solver round-off, and is far
+# below any behaviour change (a 10 % gain change moves these errors by several %).
+DRIFT_RTOL, DRIFT_ATOL = 1e-2, 1e-6
+
+
+def assert_reproduces(committed_folder: Path, fresh: pd.DataFrame) -> None:
+    """Every statistic of the summaries in committed_folder/*/summary.csv equals the fresh one."""
+    committed = pd.concat([pd.read_csv(p) for p in sorted(committed_folder.glob("*/summary.csv"))])
+    key = ["scenario", "variant", "quantity"]
+    merged = committed.merge(fresh, on=key, suffixes=("_ref", "_new"), how="outer", indicator=True)
+    assert (merged["_merge"] == "both").all(), merged[merged["_merge"] != "both"][key]
+    for stat in ("peak", "rms", "steady_state"):
+        ref, new = merged[f"{stat}_ref"], merged[f"{stat}_new"]
+        bad = merged[(new - ref).abs() > DRIFT_ATOL + DRIFT_RTOL * ref.abs()]
+        assert bad.empty, bad[[*key, f"{stat}_ref", f"{stat}_new"]].to_string()

@@ -8,17 +8,12 @@ a claim the simulation does not show is asserted as the simulation shows it, wit
 
 from __future__ import annotations
 
-import pandas as pd
 import pytest
-from claim_runs import ROOT, run_folder, value
+from claim_runs import ROOT, assert_reproduces, run_folder, value
 
 pytestmark = pytest.mark.slow
 
 VARIANTS = ("int_over_com", "com_over_int", "hro")
-# Drift guard: a fresh run must reproduce the committed results/ summaries. Runs are deterministic on
-# one machine (bit-identical); the tolerance allows other BLAS builds and solver round-off, and is far
-# below any behaviour change (a 10 % gain change moves these errors by several %).
-DRIFT_RTOL, DRIFT_ATOL = 1e-2, 1e-6
 
 
 @pytest.fixture(scope="module")
@@ -112,11 +107,4 @@ def test_hand_loads_only_com_over_int_has_a_steady_state_error(paper):
 def test_fresh_run_reproduces_the_committed_results(paper):
     """Drift guard: regenerating results/ is a deliberate act (make reproduce-figures, reviewed, committed)."""
     _, fresh = paper
-    committed = pd.concat([pd.read_csv(p) for p in sorted((ROOT / "results").glob("*/summary.csv"))])
-    key = ["scenario", "variant", "quantity"]
-    merged = committed.merge(fresh, on=key, suffixes=("_ref", "_new"), how="outer", indicator=True)
-    assert (merged["_merge"] == "both").all(), merged[merged["_merge"] != "both"][key]
-    for stat in ("peak", "rms", "steady_state"):
-        ref, new = merged[f"{stat}_ref"], merged[f"{stat}_new"]
-        bad = merged[(new - ref).abs() > DRIFT_ATOL + DRIFT_RTOL * ref.abs()]
-        assert bad.empty, bad[[*key, f"{stat}_ref", f"{stat}_new"]].to_string()
+    assert_reproduces(ROOT / "results", fresh)
