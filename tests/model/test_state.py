@@ -1,4 +1,5 @@
-"""The two engines agree on the same robot file after the state mapping (DESIGN.md §4)."""
+"""The two engines agree on the same robot file after the state mapping (DESIGN.md §4), for every
+robot of robots/ (TORO, written here; Talos, generated from a published URDF)."""
 
 from __future__ import annotations
 
@@ -8,9 +9,30 @@ import pinocchio as pin
 import pytest
 from conftest import N_RANDOM_STATES, ROUNDOFF_REL, random_state, rel_err
 
+from hwbc_cli.model.robot import Robot, available_robots, load_robot
 from hwbc_cli.model.state import quat_wxyz_to_xyzw, quat_xyzw_to_wxyz
 
 SEEDS = range(N_RANDOM_STATES)
+
+
+@pytest.fixture(scope="module", params=available_robots())
+def robot(request) -> Robot:
+    """Every robot of robots/ in turn (overrides conftest's TORO-only fixture in this module)."""
+    return load_robot(request.param)
+
+
+@pytest.fixture(scope="module")
+def mj_data(robot: Robot) -> mujoco.MjData:
+    return mujoco.MjData(robot.mj_model)
+
+
+@pytest.fixture(scope="module")
+def pin_data(robot: Robot) -> pin.Data:
+    return robot.model.createData()
+
+
+def test_every_robot_is_checked():
+    assert {"toro", "talos"} <= set(available_robots())
 
 
 def _both(robot, mj_data, pin_data, seed):

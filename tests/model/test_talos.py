@@ -19,7 +19,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import yaml
-from conftest import N_RANDOM_STATES, ROUNDOFF_REL, random_state, rel_err
+from conftest import N_RANDOM_STATES
 from helpers import ROOT, hwbc
 
 from hwbc_cli.control.controller import Controller
@@ -217,65 +217,7 @@ def test_gains_follow_the_stated_rule(talos):
         )
 
 
-# ---------------------------------------------------------------- the two engines agree
-def _both(robot, mj_data, pin_data, seed):
-    qpos, qvel = random_state(robot, seed)
-    mj_data.qpos[:] = qpos
-    mj_data.qvel[:] = qvel
-    mujoco.mj_forward(robot.mj_model, mj_data)
-    q, v = robot.state_map.to_pin(qpos, qvel)
-    pin.forwardKinematics(robot.model, pin_data, q, v)
-    pin.computeJointJacobians(robot.model, pin_data, q)
-    pin.updateFramePlacements(robot.model, pin_data)
-    return qpos, q, v
-
-
-@pytest.fixture(scope="module")
-def engines(talos):
-    return mujoco.MjData(talos.mj_model), talos.model.createData()
-
-
-def test_total_mass_agrees(talos):
-    assert abs(talos.mass - float(np.sum(talos.mj_model.body_mass))) <= ROUNDOFF_REL * talos.mass
-
-
-@pytest.mark.parametrize("seed", SEEDS)
-def test_com_frames_and_jacobians_agree(talos, engines, seed):
-    mj_data, pin_data = engines
-    qpos, q, _ = _both(talos, mj_data, pin_data, seed)
-    assert rel_err(pin.centerOfMass(talos.model, pin_data, q), mj_data.subtree_com[0]) < ROUNDOFF_REL
-    S, dofs = talos.state_map.velocity_map(qpos), talos.state_map.mj_dofs
-    assert set(talos.frame_ids) == {"sole_r", "sole_l", "hand_r", "hand_l"}
-    for name, fid in talos.frame_ids.items():
-        sid = talos.site_ids[name]
-        oMf = pin_data.oMf[fid]
-        assert rel_err(oMf.translation, mj_data.site_xpos[sid]) < ROUNDOFF_REL, name
-        assert rel_err(oMf.rotation, mj_data.site_xmat[sid].reshape(3, 3)) < ROUNDOFF_REL, name
-        jacp, jacr = np.zeros((3, talos.mj_model.nv)), np.zeros((3, talos.mj_model.nv))
-        mujoco.mj_jacSite(talos.mj_model, mj_data, jacp, jacr, sid)
-        J_pin = pin.getFrameJacobian(talos.model, pin_data, fid, pin.LOCAL_WORLD_ALIGNED)
-        assert rel_err(J_pin @ S, np.vstack([jacp, jacr])[:, dofs]) < ROUNDOFF_REL, name
-
-
-@pytest.mark.parametrize("seed", SEEDS)
-def test_mass_matrix_gravity_and_bias_agree(talos, engines, seed):
-    mj_data, pin_data = engines
-    qpos, q, v = _both(talos, mj_data, pin_data, seed)
-    m = talos.mj_model
-    S, dofs = talos.state_map.velocity_map(qpos), talos.state_map.mj_dofs
-    M_mj = np.zeros((m.nv, m.nv))
-    mujoco.mj_fullM(m, mj_data, M_mj)
-    M_pin = pin.crba(talos.model, pin_data, q)
-    M_pin = np.triu(M_pin) + np.triu(M_pin, 1).T
-    assert rel_err(S.T @ M_pin @ S, M_mj[np.ix_(dofs, dofs)]) < ROUNDOFF_REL
-    b_pin = pin.nonLinearEffects(talos.model, pin_data, q, v)  # see tests/model/test_state.py
-    Sdot_qvel = np.zeros(talos.model.nv)
-    Sdot_qvel[:3] = -np.cross(v[3:6], v[:3])
-    assert rel_err(S.T @ (b_pin + M_pin @ Sdot_qvel), mj_data.qfrc_bias[dofs]) < ROUNDOFF_REL
-    g_pin = pin.computeGeneralizedGravity(talos.model, pin_data, q)
-    mj_data.qvel[:] = 0.0
-    mujoco.mj_forward(m, mj_data)
-    assert rel_err(S.T @ g_pin, mj_data.qfrc_bias[dofs]) < ROUNDOFF_REL
+# The two engines agree on Talos as on TORO: tests/model/test_state.py runs for every robot of robots/.
 
 
 # ---------------------------------------------------------------- closed loop and command line
