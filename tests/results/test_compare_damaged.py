@@ -265,7 +265,8 @@ CASES: dict[str, Case] = {
     "runs_of_two_configurations": Case(
         lambda r: _edit_run(r, "hro", lambda i: i.update(scenario_hash="0123456789abcdef")),
         (
-            f"{HRO_RUN}: scenario_hash 0123456789abcdef differs from cc226b73163e26e0 of {{r}}/com_step/int_over_com",
+            f"{HRO_RUN}: scenario_hash 0123456789abcdef differs from ",  # the committed hash: results/ moves
+            "of {r}/com_step/int_over_com/run.json: summary.csv mixes runs of two configurations",
         ),
     ),
     "claims_not_a_list": Case(
