@@ -69,6 +69,7 @@ def load_robot(name: str, root: Path | None = None) -> Robot:
     check_mjcf_names(spec)  # the names first: their messages are clearer than the engines'
     model = _controller_model(spec)
     mj_model = _scene_model(spec)
+    _check_scene_locks(spec, mj_model)
     try:
         state_map = StateMap.build(model, mj_model)
     except ModelError as exc:
@@ -109,6 +110,40 @@ def _scene_model(spec: RobotSpec) -> mujoco.MjModel:
         raise ModelError(
             f"{spec.where('scene_file')}: MuJoCo cannot load {spec.scene_file.name}: {_one_line(exc)}"
         ) from None
+
+
+def _check_scene_locks(spec: RobotSpec, mj_model: mujoco.MjModel) -> None:
+    """The plant holds exactly the joints the controller's model fixes, at the same values: each
+    locked joint has an active joint equality in the scene (polycoef = (value, 0, ...)), and the scene
+    locks no other joint. Else MuJoCo would let a joint swing that the controller assumes fixed."""
+    held: dict[str, float] = {}
+    for e in range(mj_model.neq):
+        if (
+            mj_model.eq_type[e] != mujoco.mjtEq.mjEQ_JOINT
+            or not mj_model.eq_active0[e]
+            or mj_model.eq_obj2id[e] >= 0
+        ):
+            continue
+        name = mujoco.mj_id2name(mj_model, mujoco.mjtObj.mjOBJ_JOINT, int(mj_model.eq_obj1id[e]))
+        coef = mj_model.eq_data[e][:5]
+        if name is not None and not coef[1:].any():
+            held[name] = float(coef[0])
+    for joint, value in spec.locked_joints.items():
+        where = spec.where(f"locked_joints.{joint}")
+        if joint not in held:
+            raise ModelError(
+                f"{where}: {spec.scene_file.name} does not hold it (add "
+                f'<equality><joint joint1="{joint}" polycoef="{value:g} 0 0 0 0"/></equality>)'
+            )
+        if abs(held[joint] - value) > 1e-12:
+            raise ModelError(
+                f"{where}: {value:g} rad, but {spec.scene_file.name} holds it at {held[joint]:g}"
+            )
+    if extra := sorted(set(held) - set(spec.locked_joints)):
+        raise ModelError(
+            f"{spec.where('locked_joints')}: {spec.scene_file.name} also holds {', '.join(extra)} fixed; "
+            "lock it here too, or free it there"
+        )
 
 
 def _check_min_forces(spec: RobotSpec, weight: float) -> None:

@@ -7,6 +7,7 @@ case through load_robot, and through load_spec + check_mjcf_names where no engin
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable
 from pathlib import Path
 from typing import NamedTuple
@@ -252,3 +253,52 @@ def test_each_distinct_robot_is_loaded_once_before_anything_runs(tmp_path, monke
     second = short_scenario(tmp_path, "b.yaml", **{"name: com_step": "name: com_step_b"})
     assert [s.name for s in cli._load([first, second], debug=False)] == ["com_step", "com_step_b"]
     assert [name for name, _ in calls] == ["toro"]
+
+
+# -- the scene holds exactly the locked joints -------------------------------------------------------------
+
+
+def _edit(folder: Path, file: str, old: str, new: str) -> None:
+    text = (folder / file).read_text()
+    assert old in text, (file, old)
+    (folder / file).write_text(text.replace(old, new, 1))
+
+
+@pytest.mark.parametrize(
+    ("edits", "expected"),
+    [
+        (  # locked for the controller, free in MuJoCo: the plant would let it swing
+            [
+                (
+                    "robot.yaml",
+                    "locked_joints: {neck_z: 0.0, neck_y: 0.0}",
+                    "locked_joints: {neck_z: 0.0, neck_y: 0.0, r_wrist_x: 0.0}",
+                ),
+                ("robot.yaml", "  r_wrist_x: 20.0\n", ""),
+            ],
+            "locked_joints.r_wrist_x: scene.xml does not hold it",
+        ),
+        (
+            [("scene.xml", 'joint1="neck_z" polycoef="0 0 0 0 0"', 'joint1="neck_z" polycoef="0.3 0 0 0 0"')],
+            "locked_joints.neck_z: 0 rad, but scene.xml holds it at 0.3",
+        ),
+        (
+            [
+                (
+                    "scene.xml",
+                    '<joint name="lock_neck_y" joint1="neck_y" polycoef="0 0 0 0 0"/>',
+                    '<joint name="lock_neck_y" joint1="neck_y" polycoef="0 0 0 0 0"/>\n    '
+                    '<joint name="lock_wrist" joint1="r_wrist_x" polycoef="0 0 0 0 0"/>',
+                )
+            ],
+            "locked_joints: scene.xml also holds r_wrist_x fixed",
+        ),
+    ],
+    ids=["locked_here_free_there", "another_value", "held_there_free_here"],
+)
+def test_the_scene_holds_exactly_the_locked_joints(tmp_path, edits, expected):
+    root = copy_robot(tmp_path, "bot")
+    for file, old, new in edits:
+        _edit(root / "bot", file, old, new)
+    with pytest.raises(ModelError, match="robot.yaml:[0-9]+: " + re.escape(expected)):
+        load_robot("bot", root)
