@@ -47,8 +47,22 @@ def _handle_signals() -> None:
             signal.signal(sig, handler)
 
 
+def _print_version(value: bool) -> None:
+    if value:
+        from hwbc_cli import __version__
+        from hwbc_cli.results.provenance import git_revision
+
+        typer.echo(f"hwbc {__version__} (git {git_revision()})")
+        raise typer.Exit()
+
+
 @app.callback()
-def _root() -> None:
+def _root(
+    version: Annotated[
+        bool,
+        typer.Option("--version", is_eager=True, callback=_print_version, help="version and git revision"),
+    ] = False,
+) -> None:
     """hwbc: reproduce Henze, Dietrich & Ott (RA-L 2016) in MuJoCo."""
 
 
@@ -320,9 +334,15 @@ def _stale_notes(loaded: list[Scenario], records: list[RunRecord], out: Path) ->
 def compare(
     folder: Annotated[Path, typer.Argument(help="results folder")] = Path("results"),
     format: Annotated[str, typer.Option("--format", help="table | md | csv")] = "table",
+    check: Annotated[
+        bool, typer.Option("--check", help="exit 1 unless every claim is held (for CI pipelines)")
+    ] = False,
     debug: Annotated[bool, typer.Option(help="show tracebacks")] = False,
 ) -> None:
-    """Scenario × variant table of the key metrics, with the paper's claims checked."""
+    """Scenario × variant table of the key metrics, with the paper's claims checked.
+
+    With --check the exit code is the verdict: 0 if every claim is held, 1 if one is NOT held,
+    invalid (a run fell, failed, was interrupted or touched a joint limit) or not run."""
     from hwbc_cli.results.compare import compare as build
     from hwbc_cli.results.compare import to_markdown
 
@@ -332,7 +352,7 @@ def compare(
     try:
         if not folder.is_dir():
             raise HwbcError(f"{folder}: no such folder (run `hwbc run --out {folder}` first)")
-        metrics, claims, _ = build(folder)
+        metrics, claims, verdicts = build(folder)
     except HwbcError as exc:
         raise _bad_input(exc, debug) from None
     except (OSError, ValueError, KeyError) as exc:  # a damaged summary.csv or run.json
@@ -354,6 +374,14 @@ def compare(
             for row in df.itertuples(index=False):
                 table.add_row(*(str(x) for x in row))
             console.print(table)
+    failing = [vd for vd in verdicts if vd.label != "held"]
+    if check and failing:
+        for vd in failing:
+            _say("error", f"{vd.scenario}: {vd.claim.text}: {vd.label} (ratio {vd.ratio:.3g})")
+        raise typer.Exit(code=1)
+    if check and not verdicts:
+        _say("error", f"{folder}: no claim to check (the scenarios state none)")
+        raise typer.Exit(code=1)
 
 
 @app.command()

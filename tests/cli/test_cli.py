@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 
 import pandas as pd
@@ -135,3 +136,13 @@ def test_the_results_table_is_whole_in_a_log_file(tmp_path):
     assert res.returncode == 0, res.stderr
     row = next(line for line in res.stdout.splitlines() if "hro" in line)
     assert name in row and str(out / name / "hro") in row and "ok" in row
+
+
+def test_version_names_the_package_and_the_git_revision():
+    from hwbc_cli import __version__
+
+    res = hwbc("--version")
+    assert res.returncode == 0, res.stderr
+    name, version, rev = res.stdout.split(maxsplit=2)
+    assert (name, version) == ("hwbc", __version__)
+    assert re.fullmatch(r"\(git ([0-9a-f]{40}(-dirty)?|unknown)\)", rev.strip()), rev

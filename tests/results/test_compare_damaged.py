@@ -479,3 +479,34 @@ def test_an_unreadable_summary_is_refused(tmp_path):
     res = hwbc("compare", str(root))
     assert res.returncode == 2 and "Traceback" not in res.stderr
     assert res.stderr.startswith(f"error: {_summary(root)}: cannot read") and res.stdout == ""
+
+
+def _fell(root: Path) -> None:
+    _edit_run(root, "hro", lambda i: i.update(status="fell"))
+    for line in (6, 7):
+        _set(root, line, "status", "fell")
+
+
+@pytest.mark.parametrize(
+    ("edit", "folder", "code", "failing"),
+    [
+        (None, ".", 0, []),  # TORO as committed: all nine held
+        (_fell, ".", 1, ["com_step: "] * 3),  # a run that fell: its scenario's three claims invalid
+        (None, "talos", 1, ["hand_loads: ", "hand_trajectory: "]),  # Talos as committed: two NOT held
+    ],
+    ids=["all_held", "invalid", "not_held"],
+)
+def test_compare_check_gates_on_the_verdicts(tmp_path, edit, folder, code, failing):
+    """--check: exit 0 only if every claim is held; one error line per claim that is not."""
+    root = _copy(tmp_path)
+    if edit is not None:
+        edit(root)
+    res = hwbc("compare", str(root / folder), "--check", "--format", "md")
+    assert res.returncode == code, res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == len(failing), res.stderr
+    assert [ln.split(": ", 1)[1][: len(f)] for ln, f in zip(lines, failing, strict=True)] == failing
+    assert all(ln.startswith("error: ") and ("NOT held" in ln or "invalid" in ln) for ln in lines)
+    assert (
+        "| Paper claims |" not in res.stdout and "### Paper claims" in res.stdout
+    )  # the table is still printed
