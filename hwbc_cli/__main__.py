@@ -3,6 +3,7 @@ imports: a Ctrl-C at any instant after start-up exits 1 like any interruption, n
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 
@@ -13,12 +14,24 @@ def main() -> None:
     handler = Interrupts()
     for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         signal.signal(sig, handler)
+    code: int | str | None = 0
     try:
         from hwbc_cli.cli import main as cli
-    except KeyboardInterrupt:
+
+        cli()
+    except KeyboardInterrupt:  # during the CLI's own imports
         sys.stderr.write("Aborted!\n")
-        raise SystemExit(1) from None
-    cli()
+        code = 1
+    except SystemExit as exc:
+        code = exc.code
+    if not handler.received:
+        raise SystemExit(code)
+    # Interrupted: exit with the code the CLI chose. CPython remembers a KeyboardInterrupt that passed
+    # through code an extension ran with PyRun_* (pinocchio's import does) as "unhandled", even when
+    # it was handled, and would end the process with SIGINT (status 130) at exit: leave directly.
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code if isinstance(code, int) else 1)
 
 
 if __name__ == "__main__":
