@@ -48,12 +48,12 @@ def rel_err(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.linalg.norm(np.asarray(a) - np.asarray(b)) / max(np.linalg.norm(b), 1e-12))
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")  # module: follows a module's own `robot` (test_state.py: every robot)
 def mj_data(robot: Robot) -> mujoco.MjData:
     return mujoco.MjData(robot.mj_model)
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def pin_data(robot: Robot) -> pin.Data:
     return robot.model.createData()
 

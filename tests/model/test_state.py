@@ -17,18 +17,9 @@ SEEDS = range(N_RANDOM_STATES)
 
 @pytest.fixture(scope="module", params=available_robots())
 def robot(request) -> Robot:
-    """Every robot of robots/ in turn (overrides conftest's TORO-only fixture in this module)."""
+    """Every robot of robots/ in turn (overrides conftest's TORO-only fixture in this module; its
+    mj_data and pin_data follow)."""
     return load_robot(request.param)
-
-
-@pytest.fixture(scope="module")
-def mj_data(robot: Robot) -> mujoco.MjData:
-    return mujoco.MjData(robot.mj_model)
-
-
-@pytest.fixture(scope="module")
-def pin_data(robot: Robot) -> pin.Data:
-    return robot.model.createData()
 
 
 def test_every_robot_is_checked():
