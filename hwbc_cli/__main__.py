@@ -4,16 +4,13 @@ imports: a Ctrl-C at any instant after start-up exits 1 like any interruption, n
 from __future__ import annotations
 
 import os
-import signal
 import sys
 
 from hwbc_cli.errors import Interrupts
 
 
 def main() -> None:
-    handler = Interrupts()
-    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
-        signal.signal(sig, handler)
+    handler = Interrupts.installed()
     code: int | str | None = 0
     try:
         from hwbc_cli.cli import main as cli

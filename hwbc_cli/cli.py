@@ -7,8 +7,6 @@ from __future__ import annotations
 
 import contextlib
 import logging
-import os
-import signal
 import sys
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -41,10 +39,7 @@ def _handle_signals() -> None:
     """SIGINT, SIGTERM and SIGHUP (the terminal closed) stop a batch like Ctrl-C (errors.Interrupts):
     the runner records the running runs as interrupted, with the signal's name, and keeps their data.
     The `hwbc` command installs the handler first thing; this covers other ways in (CliRunner)."""
-    if not isinstance(signal.getsignal(signal.SIGINT), Interrupts):
-        handler = Interrupts()
-        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
-            signal.signal(sig, handler)
+    Interrupts.installed()
 
 
 def _print_version(value: bool) -> None:
@@ -136,8 +131,8 @@ def _compile_kernels_once(robot: str) -> None:
 
 def _interrupted_before() -> str:
     """A signal this process received that a library swallowed (errors.Interrupts), or ''."""
-    handler = signal.getsignal(signal.SIGINT)
-    return handler.received[0] if isinstance(handler, Interrupts) and handler.received else ""
+    received = Interrupts.installed().received
+    return received[0] if received else ""
 
 
 @app.command("list")
@@ -208,7 +203,7 @@ def run(
     debug: Annotated[bool, typer.Option(help="show tracebacks")] = False,
 ) -> None:
     """Run scenarios in MuJoCo; write time series, run.json, summary.csv and figures."""
-    from hwbc_cli.results.lock import folder_lock
+    from hwbc_cli.results.lock import check_usable, folder_lock
     from hwbc_cli.run.base import BatchInterrupted, run_batch
 
     _logging(debug)
@@ -221,7 +216,7 @@ def run(
     pairs = [(s, v) for s in loaded for v in (variant or s.variants)]
     try:  # every check before anything is written: bad input leaves no folder behind
         _check_variants(loaded, variant)
-        _check_out(out)
+        check_usable(out)
     except HwbcError as exc:
         raise _bad_input(exc, debug) from None
     _compile_kernels_once(pairs[0][0].robot)
@@ -290,19 +285,6 @@ def _results_table(records: list[RunRecord], out: Path) -> None:
             r.scenario, r.variant, Text(r.status, style=color), Text(r.reason), limits, str(r.folder)
         )
     console.print(table)
-
-
-def _check_out(out: Path) -> None:
-    """The results folder can be created or written to (without creating it)."""
-    if out.exists() and not out.is_dir():
-        raise HwbcError(f"--out: {out} exists and is not a folder")
-    existing = out
-    while not existing.exists():
-        existing = existing.parent
-    if not existing.is_dir():
-        raise HwbcError(f"--out: {existing} is not a folder, so {out} cannot be created")
-    if not os.access(existing, os.W_OK | os.X_OK):
-        raise HwbcError(f"--out: {existing} is not writable")
 
 
 def _stale_notes(loaded: list[Scenario], records: list[RunRecord], out: Path) -> None:

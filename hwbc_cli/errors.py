@@ -47,6 +47,13 @@ def interrupt_in(exc: BaseException) -> KeyboardInterrupt | None:
     return None
 
 
+def stop_signals() -> tuple[int, ...]:
+    """The signals that stop hwbc like Ctrl-C: SIGINT, SIGTERM and SIGHUP (the terminal closed)."""
+    import signal
+
+    return (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
 class Interrupts:
     """The signal handler of the `hwbc` command (hwbc_cli/__main__.py) for SIGINT, SIGTERM and SIGHUP
     (the terminal closed): the first raises KeyboardInterrupt(signal name), so every phase (start-up,
@@ -55,6 +62,19 @@ class Interrupts:
 
     def __init__(self) -> None:
         self.received: list[str] = []
+
+    @classmethod
+    def installed(cls) -> "Interrupts":
+        """The handler of this process's stop signals, installed now if another one is in place."""
+        import signal
+
+        handler = signal.getsignal(signal.SIGINT)
+        if isinstance(handler, cls):
+            return handler
+        handler = cls()
+        for sig in stop_signals():
+            signal.signal(sig, handler)
+        return handler
 
     def __call__(self, signum: int, frame: object) -> None:
         import signal

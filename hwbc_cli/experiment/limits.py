@@ -47,12 +47,11 @@ class JointLimitMonitor:
             return
         theta = theta[index]  # rare: the bookkeeping only then
         below, above = theta < self._lo, theta > self._hi
-        if below.any() or above.any():
-            for k in np.flatnonzero(below | above):
-                if self.ticks[k] == 0:
-                    self.first[k] = t
-                self.ticks[k] += 1
-                self.sides[k].add("lower" if below[k] else "upper")
+        for k in np.flatnonzero(below | above):
+            if self.ticks[k] == 0:
+                self.first[k] = t
+            self.ticks[k] += 1
+            self.sides[k].add("lower" if below[k] else "upper")
 
     @property
     def touched(self) -> list[str]:

@@ -116,9 +116,8 @@ class _Run:
         self.n_total = self.n_settle + round(scenario.duration / CONTROL_DT)
         self.limits = JointLimitMonitor(robot.joint_names, robot.q_range, CONTROL_DT)
         self.columns = columns(robot)
-        self.sensed = (
-            scenario.plant.sensing.active
-        )  # noise, quantization or delay between plant and controller
+        # noise, quantization or delay between plant and controller: the true state is logged apart
+        self.sensed = scenario.plant.sensing.active
         self.sink = sink
         self.block = np.empty((FLUSH_ROWS, len(self.columns) - len(LABELS)))
         self.labels: list[tuple[str, str]] = []

@@ -14,11 +14,19 @@ run.json (the resolved scenario's `plant`). The paper ran Fig. 4, 6 and 7 on the
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
+
+
+class _Options:
+    """A group of plant options that are all off by default: active when any but its seed is set."""
+
+    @property
+    def active(self) -> bool:
+        return any(getattr(self, f.name) for f in fields(self) if f.name != "seed")  # type: ignore[arg-type]
 
 
 @dataclass(frozen=True)
-class ModelMismatch:
+class ModelMismatch(_Options):
     """The plant's inertial parameters differ from the controller's model.
 
     Random parts are seeded (`seed`): per body, mass × (1 + mass·N(0,1)) (at least 10 % of nominal),
@@ -31,13 +39,9 @@ class ModelMismatch:
     inertia: float = 0.0
     bodies: dict[str, float] = field(default_factory=dict)
 
-    @property
-    def active(self) -> bool:
-        return bool(self.mass or self.com or self.inertia or self.bodies)
-
 
 @dataclass(frozen=True)
-class TorqueInterface:
+class TorqueInterface(_Options):
     """Between the commanded and the applied joint torque: a delay of `delay` control periods, then
     a first-order lag with time constant `lag` [s] (the joint-torque controller's bandwidth is
     1/(2π lag)), plus white noise of std `noise` [N·m] (seeded) on every joint."""
@@ -47,13 +51,9 @@ class TorqueInterface:
     noise: float = 0.0
     seed: int = 0
 
-    @property
-    def active(self) -> bool:
-        return bool(self.lag or self.delay or self.noise)
-
 
 @dataclass(frozen=True)
-class Sensing:
+class Sensing(_Options):
     """What the controller sees of the plant's state: joint positions with white noise `q_noise`
     [rad] and quantization `q_quantum` [rad], velocities with `v_noise` [rad/s] and `v_quantum`, the
     base orientation rotated by a random small rotation of std `base_noise` [rad] per axis, all
@@ -67,12 +67,6 @@ class Sensing:
     base_noise: float = 0.0
     delay: int = 0
     seed: int = 0
-
-    @property
-    def active(self) -> bool:
-        return bool(
-            self.q_noise or self.v_noise or self.q_quantum or self.v_quantum or self.base_noise or self.delay
-        )
 
 
 @dataclass(frozen=True)

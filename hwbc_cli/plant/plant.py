@@ -57,11 +57,10 @@ class Plant:
         self._contact_bodies = [int(self.model.site_bodyid[s]) for s in sites]
         self._slot_of_body = {body: k for k, body in enumerate(self._contact_bodies)}
         self._root_of_body = {body: int(self.model.body_rootid[body]) for body in self._contact_bodies}
-        cartesian = (
-            mujoco.mjtEq.mjEQ_CONNECT,
-            mujoco.mjtEq.mjEQ_WELD,
-        )  # joint or tendon ones act in joint space
-        self._cartesian_equality = bool(np.isin(self.model.eq_type, [int(e) for e in cartesian]).any())
+        # connect and weld equalities push on bodies, so MuJoCo's external body force includes them;
+        # joint and tendon ones act in joint space
+        cartesian = (int(mujoco.mjtEq.mjEQ_CONNECT), int(mujoco.mjtEq.mjEQ_WELD))
+        self._cartesian_equality = bool(np.isin(self.model.eq_type, cartesian).any())
         self._geom_body = self.model.geom_bodyid.tolist()
         self._c6 = np.zeros(6)  # mj_contactForce's output
         self.falls = FallCheck(
@@ -141,14 +140,7 @@ class Plant:
                     ty - uy - (rz * ax - rx * az),
                     tz - uz - (rx * ay - ry * ax),
                 )
-            ox, oy, oz = d.site_xpos[site].tolist()
-            rx, ry, rz = cx - ox, cy - oy, cz - oz  # the moment about the contact frame's origin
-            mx, my, mz = tx + (ry * fz - rz * fy), ty + (rz * fx - rx * fz), tz + (rx * fy - ry * fx)
-            r = d.site_xmat[site].tolist()  # row-major R: W ← site; out = Rᵀ w
-            out[6 * k : 6 * k + 6] = (
-                r[0] * fx + r[3] * fy + r[6] * fz, r[1] * fx + r[4] * fy + r[7] * fz, r[2] * fx + r[5] * fy + r[8] * fz,
-                r[0] * mx + r[3] * my + r[6] * mz, r[1] * mx + r[4] * my + r[7] * mz, r[2] * mx + r[5] * my + r[8] * mz,
-            )  # fmt: skip
+            out[6 * k : 6 * k + 6] = self._in_site_frame(site, (fx, fy, fz, tx, ty, tz), (cx, cy, cz))
         return out
 
     def contact_wrenches_by_contact(self) -> np.ndarray:
@@ -181,15 +173,22 @@ class Plant:
                             a[j] += sign * w[j]
         out = np.zeros(6 * len(acc))
         for k, (site, a) in enumerate(zip(self._contact_sites, acc, strict=True)):
-            if not any(a):
-                continue
-            ox, oy, oz = d.site_xpos[site].tolist()  # the moment about the contact frame's origin
-            fx, fy, fz, mx, my, mz = a
-            moment = (mx - (oy * fz - oz * fy), my - (oz * fx - ox * fz), mz - (ox * fy - oy * fx))
-            R_s = d.site_xmat[site].reshape(3, 3)
-            out[6 * k : 6 * k + 3] = R_s.T @ a[:3]
-            out[6 * k + 3 : 6 * k + 6] = R_s.T @ moment
+            if any(a):
+                out[6 * k : 6 * k + 6] = self._in_site_frame(site, a, (0.0, 0.0, 0.0))
         return out
+
+    def _in_site_frame(self, site: int, w: Sequence[float], point: Sequence[float]) -> tuple[float, ...]:
+        """A wrench (force; moment about `point`), both in W, as (force; moment about the site's
+        origin) in the site's frame: m_o = m_p + (p − o) × f, then Rᵀ. Plain floats."""
+        fx, fy, fz, tx, ty, tz = w
+        ox, oy, oz = self.data.site_xpos[site].tolist()
+        rx, ry, rz = point[0] - ox, point[1] - oy, point[2] - oz
+        mx, my, mz = tx + (ry * fz - rz * fy), ty + (rz * fx - rx * fz), tz + (rx * fy - ry * fx)
+        r = self.data.site_xmat[site].tolist()  # row-major R: W ← site; out = Rᵀ w
+        return (
+            r[0] * fx + r[3] * fy + r[6] * fz, r[1] * fx + r[4] * fy + r[7] * fz, r[2] * fx + r[5] * fy + r[8] * fz,
+            r[0] * mx + r[3] * my + r[6] * mz, r[1] * mx + r[4] * my + r[7] * mz, r[2] * mx + r[5] * my + r[8] * mz,
+        )  # fmt: skip
 
     def fall_reason(self) -> str | None:
         """Why the robot counts as fallen now, or None (plant/falls.py)."""

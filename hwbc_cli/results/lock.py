@@ -109,9 +109,21 @@ def folder_lock(folder: Path | str) -> Iterator[Path]:
         os.close(fd)
 
 
-def _acquire(folder: Path) -> int:
+def check_usable(folder: Path) -> None:
+    """The results folder exists as a writable folder or can be created (nothing is written)."""
     if folder.exists() and not folder.is_dir():
-        raise FolderUnusable(f"--out {folder}: exists and is not a folder")
+        raise FolderUnusable(f"--out: {folder} exists and is not a folder")
+    existing = folder
+    while not existing.exists():
+        existing = existing.parent
+    if not existing.is_dir():
+        raise FolderUnusable(f"--out: {existing} is not a folder, so {folder} cannot be created")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise FolderUnusable(f"--out: {existing} is not writable")
+
+
+def _acquire(folder: Path) -> int:
+    check_usable(folder)
     created: list[Path] = []
     try:
         created = _make_folder(folder)

@@ -93,7 +93,7 @@ class ResultsStore:
 
     def __init__(self, root: Path) -> None:
         self.root = Path(root)
-        self._run_ids: dict[tuple[str, str], str] = {}  # begun, not yet written
+        self._begun: dict[tuple[str, str], dict[str, Any]] = {}  # _identity of runs begun, not yet written
 
     def run_dir(self, scenario: str, variant: str) -> Path:
         return self.root / scenario / variant
@@ -109,10 +109,8 @@ class ResultsStore:
             (folder / stale).unlink(missing_ok=True)
         for stale in SCENARIO_FILES:
             (folder.parent / stale).unlink(missing_ok=True)
-        started = time.time()
-        run_id = f"{time.strftime('%Y%m%dT%H%M%S', time.gmtime(started))}-{uuid.uuid4().hex[:8]}"
-        self._run_ids[(scenario.name, variant)] = run_id
-        info = {"status": "running", "reason": "", **_identity(scenario, variant, run_id, started)}
+        identity = self._begun[(scenario.name, variant)] = _identity(scenario, variant, time.time())
+        info = {"status": "running", "reason": "", **identity}
         write_atomic(folder / "run.json", json.dumps(info, indent=2) + "\n")
         return TimeseriesWriter(folder / "timeseries.csv")
 
@@ -123,8 +121,8 @@ class ResultsStore:
             write_atomic(
                 folder / "timeseries.csv", out.timeseries.to_csv(index=False, float_format=FLOAT_FORMAT)
             )
-        run_id = self._run_ids.pop((out.scenario.name, out.variant), None)
-        write_atomic(folder / "run.json", json.dumps(run_info(out, run_id), indent=2) + "\n")
+        identity = self._begun.pop((out.scenario.name, out.variant), None)
+        write_atomic(folder / "run.json", json.dumps(run_info(out, identity), indent=2) + "\n")
         touched = tuple(out.joint_limits.get("touched", {}))
         return RunRecord(out.scenario.name, out.variant, out.status, out.reason, folder, touched)
 
@@ -211,11 +209,12 @@ def run_status(info: dict[str, Any]) -> tuple[str, str]:
     return status, reason
 
 
-def _identity(scenario: Scenario, variant: str, run_id: str, started: float) -> dict[str, Any]:
-    """What run.json says of a run from its start: which run, of what, from which code, by whom."""
+def _identity(scenario: Scenario, variant: str, started: float) -> dict[str, Any]:
+    """What run.json says of a run from its start: which run (a new id), of what, from which code,
+    by whom."""
     revision, packages = provenance.of_this_process()
     return {
-        "run_id": run_id,
+        "run_id": f"{time.strftime('%Y%m%dT%H%M%S', time.gmtime(started))}-{uuid.uuid4().hex[:8]}",
         "scenario": scenario.to_dict(),
         "scenario_file": str(scenario.path),
         "scenario_hash": scenario_hash(scenario),
@@ -232,16 +231,15 @@ def _identity(scenario: Scenario, variant: str, run_id: str, started: float) -> 
     }
 
 
-def run_info(out: Outcome, run_id: str | None = None) -> dict[str, Any]:
-    """run.json: status, the resolved scenario, provenance, the plant's settings, tick statistics."""
-    if run_id is None:
-        run_id = f"{time.strftime('%Y%m%dT%H%M%S', time.gmtime(out.started))}-{uuid.uuid4().hex[:8]}"
+def run_info(out: Outcome, identity: dict[str, Any] | None = None) -> dict[str, Any]:
+    """run.json: status, the resolved scenario, provenance, the plant's settings, tick statistics.
+    identity: the run's `_identity` from `begin` (a new one if it was not begun)."""
     tick_us = out.tick_s * 1e6
     info: dict[str, Any] = {
         "status": out.status,
         "reason": out.reason,
         "t_end": round(out.t_end, 6) if math.isfinite(out.t_end) else None,
-        **_identity(out.scenario, out.variant, run_id, out.started),
+        **(identity or _identity(out.scenario, out.variant, out.started)),
         "contact": out.contact,
         "wall_time_s": round(out.wall_time_s, 3),
         "ticks": int(len(tick_us)),

@@ -20,10 +20,10 @@ from typing import IO
 import numpy as np
 import pandas as pd
 
+from hwbc_cli.errors import stop_signals
 from hwbc_cli.experiment.loop import LABELS
 
 FLOAT_FORMAT = "%.9g"  # every CSV hwbc writes: 9 significant digits
-_STOPS = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
 
 
 @contextlib.contextmanager
@@ -31,7 +31,7 @@ def signals_held() -> Iterator[None]:
     """Ctrl-C, SIGTERM and SIGHUP wait until the block is done (then they arrive as usual): a write
     and the count of what it wrote can never be torn apart by an interruption."""
     try:
-        old = signal.pthread_sigmask(signal.SIG_BLOCK, _STOPS)
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, stop_signals())
     except (AttributeError, OSError, ValueError):  # no POSIX signal masks here
         old = None
     try:

@@ -89,11 +89,9 @@ def _finish(store: ResultsStore, scenario: Scenario) -> None:
     """One scenario's summary and figure; a failure is one line (no summary then), the batch goes on."""
     try:
         store.finish(scenario)
-    except OSError as exc:
+    except Exception as exc:  # a full disk, or a run folder that cannot be read back (damaged by hand)
         store.discard_summary(scenario.name)
-        log.error(
-            "%s: cannot write the summary and figures: %s: %s", scenario.name, exc.filename, exc.strerror
+        why = (
+            f"{exc.filename}: {exc.strerror}" if isinstance(exc, OSError) else f"{type(exc).__name__}: {exc}"
         )
-    except Exception as exc:  # a run folder that cannot be read back (damaged by hand, another tool)
-        store.discard_summary(scenario.name)
-        log.error("%s: no summary: %s: %s", scenario.name, type(exc).__name__, exc)
+        log.error("%s: no summary and figures: %s", scenario.name, why)

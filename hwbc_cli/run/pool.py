@@ -14,6 +14,7 @@ from concurrent.futures import ProcessPoolExecutor as _Pool
 from pathlib import Path
 from typing import Any
 
+from hwbc_cli.errors import stop_signals
 from hwbc_cli.results.store import ResultsStore, RunRecord
 from hwbc_cli.run.job import Job, Notify, run_job
 
@@ -24,7 +25,7 @@ _WORKER: dict[str, Any] = {}  # in a pool process: the parent's progress queue a
 def _worker_init(log_level: int, progress_queue: Any, stop_event: Any) -> None:
     """Workers leave SIGINT/SIGTERM to the parent, which asks them to stop through the event; they
     log `level: message` lines to the shared stderr at the parent's level."""
-    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+    for sig in stop_signals():
         signal.signal(sig, signal.SIG_IGN)
     _WORKER.update(queue=progress_queue, stop=stop_event)
     handler = logging.StreamHandler()
@@ -59,8 +60,7 @@ class ProcessPoolExecutor:
         q, stop_event = ctx.Queue(), ctx.Event()
         signals: list[int] = []
         main_thread = threading.current_thread() is threading.main_thread()
-        stops = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
-        old = {sig: signal.getsignal(sig) for sig in stops} if main_thread else {}
+        old = {sig: signal.getsignal(sig) for sig in stop_signals()} if main_thread else {}
         # While the workers start, SIGINT is ignored: they inherit that, so a Ctrl-C to the process
         # group cannot kill one before _worker_init. Afterwards a signal only sets a flag (no exception
         # in the middle of a queue operation); _wait turns it into the stop event.
