@@ -7,20 +7,28 @@ export OPENBLAS_NUM_THREADS := 1
 export OMP_NUM_THREADS := 1
 export MPLBACKEND := Agg
 
-.PHONY: help install test test-fast check lint reproduce-figures bench clean
+.PHONY: help install lock test test-fast check lint reproduce-figures bench clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  %-20s %s\n", $$1, $$2}'
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml requirements.lock
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[dev]'
+	$(PY) -m pip install --quiet --require-hashes -r requirements.lock
+	$(PY) -m pip install --quiet --no-deps -e .  # hwbc itself; its dependencies come from the lock
 	@echo "compiling the controller's numba kernels (cached afterwards)"
 	$(PY) -c 'from hwbc_cli.control.controller import compile_kernels as c; print(f"  {c():.1f} s")'
 	touch $(STAMP)
 
 install: $(STAMP)  ## create .venv (if missing) and install hwbc with its dev tools
+
+# The exact versions and hashes of every runtime and dev dependency (Linux x86_64, CPython 3.11), made
+# by uv from pyproject.toml's ranges. `make lock` keeps the pinned versions and adds what is new;
+# `make lock UPGRADE=1` moves every package to the newest release the ranges allow.
+LOCK_FLAGS := --extra dev --generate-hashes --python-version 3.11 --python-platform x86_64-manylinux_2_28 --no-emit-package hwbc
+lock: $(STAMP)  ## regenerate requirements.lock (UPGRADE=1: newest releases within pyproject's ranges)
+	$(VENV)/bin/uv pip compile pyproject.toml $(LOCK_FLAGS) $(if $(UPGRADE),--upgrade) -o requirements.lock
 
 test: $(STAMP)  ## run the whole test suite (what CI runs)
 	$(PY) -m pytest -n 2 --dist loadfile
