@@ -1,0 +1,1 @@
+"""Replays of finished runs: videos (MuJoCo offscreen), the interactive viewer, contact figures."""
