@@ -98,6 +98,128 @@ def _compose(path: Path, file: str, max_bytes: int) -> Node | None:
     return root
 
 
+SET = "--set"  # the mark of the nodes an override made: their problems read `--set field.path: ...`
+_NO_LINE = 1 << 30  # an override's problems sort after the file's
+_KEY_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_-]*")
+_STEP_RE = re.compile(r"\.([A-Za-z_][A-Za-z0-9_-]*)|\[(\d+)\]")
+
+
+def override_path(path: str) -> list[str | int]:
+    """`controller.gains.K_c` -> ["controller", "gains", "K_c"]; `loads[0].mass` -> ["loads", 0, "mass"]."""
+    first = _KEY_RE.match(path)
+    if first is None:
+        raise ScenarioError(
+            f"{SET} {path}: expected a field path such as controller.gains.K_c or loads[0].mass"
+        )
+    steps: list[str | int] = [first.group()]
+    at = first.end()
+    while at < len(path):
+        m = _STEP_RE.match(path, at)
+        if m is None:
+            raise ScenarioError(
+                f"{SET} {path}: expected a field path such as controller.gains.K_c or loads[0].mass "
+                f"(at {path[at:]!r})"
+            )
+        steps.append(m.group(1) if m.group(1) is not None else int(m.group(2)))
+        at = m.end()
+    return steps
+
+
+def parse_override(text: str) -> tuple[str, str]:
+    """`PATH=VALUE` -> (PATH, VALUE); VALUE is YAML (`[1000, 1000, 2000]`, `4`, `pyramid`)."""
+    path, eq, value = text.partition("=")
+    path = path.strip()
+    if not eq or not path:
+        raise ScenarioError(
+            f"{SET} {text}: expected PATH=VALUE, e.g. --set controller.gains.K_c=[1000,1000,2000]"
+        )
+    override_path(path)
+    return path, value.strip()
+
+
+def _marked(node: Node) -> Node:
+    """node and everything below it marked as made by --set (see NodeReader.fail)."""
+    for n in (node, *(_children(node))):
+        n.start_mark = n.end_mark = yaml.Mark(SET, 0, _NO_LINE, 0, None, None)
+    return node
+
+
+def _children(node: Node) -> list[Node]:
+    if isinstance(node, MappingNode):
+        return [x for k, v in node.value for x in (k, *_children(k), v, *_children(v))]
+    if isinstance(node, SequenceNode):
+        return [x for v in node.value for x in (v, *_children(v))]
+    return []
+
+
+def _value_node(path: str, value: str) -> Node:
+    try:
+        node = yaml.compose(value, Loader=yaml.SafeLoader)
+    except yaml.YAMLError as e:
+        what = "; ".join(x for x in (getattr(e, "context", None), getattr(e, "problem", None)) if x) or str(e)
+        raise ScenarioError(f"{SET} {path}: invalid YAML value {value!r}: {what}") from None
+    if node is None:  # `--set duration=`: YAML's empty document
+        node = ScalarNode(_TAG + "null", "")
+    return _marked(node)
+
+
+def apply_overrides(root: Node | None, overrides: Sequence[tuple[str, str]]) -> Node:
+    """The scenario tree with each (PATH, VALUE) set, in order: a mapping key is replaced or added
+    (missing mappings on the way are made), a list item must exist. The new nodes are marked, so a
+    reader names them as `--set PATH` in its messages; what they may hold is the reader's business
+    (the same schema as the file's)."""
+    if root is None:
+        root = MappingNode(_TAG + "map", [])
+    for path, value in overrides:
+        steps = override_path(path)
+        node: Node = root
+        for i, step in enumerate(steps):
+            last = i == len(steps) - 1
+            where = _show_path(steps[: i + 1])
+            if isinstance(step, int):
+                if not isinstance(node, SequenceNode):
+                    raise ScenarioError(
+                        f"{SET} {path}: {_show_path(steps[:i])} is not a list in the scenario"
+                    )
+                if step >= len(node.value):
+                    n = len(node.value)
+                    raise ScenarioError(
+                        f"{SET} {path}: {where}: the scenario's list has {n} item{'s' * (n != 1)}"
+                        + (f" (index 0 .. {n - 1})" if n else "")
+                    )
+                if last:
+                    node.value[step] = _value_node(path, value)
+                node = node.value[step]
+                continue
+            if not isinstance(node, MappingNode):
+                raise ScenarioError(
+                    f"{SET} {path}: {_show_path(steps[:i]) or '(top level)'} is not a mapping"
+                )
+            entry = next(
+                (kv for kv in node.value if isinstance(kv[0], ScalarNode) and kv[0].value == step), None
+            )
+            if last:
+                new = _value_node(path, value)
+                if entry is None:
+                    node.value.append((_marked(ScalarNode(_TAG + "str", step)), new))
+                else:
+                    node.value[node.value.index(entry)] = (entry[0], new)
+            elif entry is None:
+                child = _marked(MappingNode(_TAG + "map", []))
+                node.value.append((_marked(ScalarNode(_TAG + "str", step)), child))
+                node = child
+            else:
+                node = entry[1]
+    return root
+
+
+def _show_path(steps: Sequence[str | int]) -> str:
+    out = ""
+    for s in steps:
+        out = join(out, s)
+    return out
+
+
 def join(path: str, key: str | int) -> str:
     """The field path of `key` (a mapping key or a list index) under `path`: a.b, a[0]."""
     if isinstance(key, int):
@@ -127,6 +249,7 @@ class NodeReader:
 
     error: type[HwbcError] = ScenarioError  # what fail() raises
     collect = False  # True: note every problem and go on (see the module docstring); False: stop at the first
+    with_lines = True  # messages name the line (False for a tree made from a Python dict)
 
     def __init__(self, file: str) -> None:
         self.file = file
@@ -135,7 +258,12 @@ class NodeReader:
 
     def fail(self, node: Node, path: str, msg: str) -> NoReturn:
         self._at = (node.start_mark.line + 1, node.start_mark.column)
-        raise self.error(f"{self.file}:{self._at[0]}: {path or '(top level)'}: {msg}")
+        field = path or "(top level)"
+        if node.start_mark.name == SET:  # a value from the command line (apply_overrides)
+            raise self.error(f"{SET} {field}: {msg}")
+        if not self.with_lines:  # a tree made from a dict: its line numbers mean nothing to a user
+            raise self.error(f"{self.file}: {field}: {msg}")
+        raise self.error(f"{self.file}:{self._at[0]}: {field}: {msg}")
 
     def note(self, node: Node, path: str, msg: str, last_on_line: bool = False) -> None:
         """A problem that does not stop the reader if it collects (fail() if it does not). last_on_line:

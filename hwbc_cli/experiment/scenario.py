@@ -106,11 +106,12 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any, TypeVar
 
+import yaml
 from yaml.nodes import MappingNode, Node, ScalarNode
 
 from hwbc_cli.control.params import (
@@ -128,7 +129,17 @@ from hwbc_cli.model.constants import CONTROL_DT, GRAVITY
 from hwbc_cli.model.spec import MAX_MASS, ROLES, RobotSpec, load_spec, robots_dir
 from hwbc_cli.plant.disturbances import StaticLoad
 from hwbc_cli.plant.params import ModelMismatch, PlantParams, Sensing, TorqueInterface
-from hwbc_cli.yamlnodes import Limits, NodeReader, compose_file, field_name, join, show
+from hwbc_cli.yamlnodes import (
+    Limits,
+    NodeReader,
+    apply_overrides,
+    compose_file,
+    field_name,
+    join,
+    override_path,
+    parse_override,
+    show,
+)
 
 MAX_BYTES = 1_000_000
 # The bounds of the numbers (the module docstring says why each).
@@ -354,6 +365,9 @@ class Scenario:
     plant: PlantParams = field(default_factory=PlantParams)
     robot_digest: str = ""  # RobotSpec.digest of the robot files it was resolved against
     claims: tuple[Claim, ...] = ()
+    overrides: tuple[
+        str, ...
+    ] = ()  # the `--set PATH=VALUE` applied to the file, in order (run.json records them)
 
     @property
     def disturbances(self) -> tuple[StaticLoad, ...]:
@@ -383,19 +397,81 @@ class Scenario:
         }
 
 
-def load_scenario(path: str | Path, robots: str | Path | None = None, robot: str | None = None) -> Scenario:
+Overrides = Sequence[str] | Mapping[str, Any]
+
+
+def load_scenario(
+    path: str | Path,
+    robots: str | Path | None = None,
+    robot: str | None = None,
+    overrides: Overrides = (),
+) -> Scenario:
     """Read and validate one scenario file; every problem is a ScenarioError naming file, line and
     field. robots: the robots folder (default model.spec.robots_dir()); robot: use this robot instead
-    of the file's (`--robot`), resolved and checked as if the file named it."""
+    of the file's (`--robot`), resolved and checked as if the file named it; overrides: `--set`
+    values, "PATH=VALUE" strings (VALUE in YAML) or a {PATH: value} mapping, applied to the file's
+    tree before it is read, so they meet the same schema (their problems read `--set PATH: ...`)."""
     path, file = Path(path), str(path)
     root = compose_file(path, file, MAX_BYTES)
-    if root is None:
+    sets = _override_pairs(overrides)
+    if root is None and not sets:
         raise ScenarioError(f"{file}:1: (top level): the file is empty; expected keys {', '.join(_TOP_KEYS)}")
-    return _Reader(file, Path(robots) if robots is not None else robots_dir(), robot).scenario(root, path)
+    return _read(apply_overrides(root, sets), file, path, robots, robot, sets)
+
+
+def scenario_from_dict(
+    data: Mapping[str, Any],
+    robots: str | Path | None = None,
+    robot: str | None = None,
+    overrides: Overrides = (),
+    source: str = "<dict>",
+) -> Scenario:
+    """A scenario from a Python mapping shaped like a scenario file (e.g. `yaml.safe_load` of one, or
+    Scenario.to_dict()), validated by the same schema; problems read `<dict>: field.path: ...`."""
+    if not isinstance(data, Mapping):
+        raise ScenarioError(f"{source}: (top level): expected a mapping, got {type(data).__name__}")
+    try:
+        root = yaml.compose(yaml.safe_dump(_plain(dict(data)), sort_keys=False), Loader=yaml.SafeLoader)
+    except yaml.YAMLError as e:  # a value yaml cannot represent (an object, not numbers and strings)
+        raise ScenarioError(f"{source}: (top level): not representable as YAML: {e}") from None
+    sets = _override_pairs(overrides)
+    return _read(apply_overrides(root, sets), source, Path(source), robots, robot, sets, lines=False)
+
+
+def _read(
+    root: Node,
+    file: str,
+    path: Path,
+    robots: str | Path | None,
+    robot: str | None,
+    sets: list[tuple[str, str]],
+    lines: bool = True,
+) -> Scenario:
+    reader = _Reader(file, Path(robots) if robots is not None else robots_dir(), robot)
+    reader.with_lines = lines
+    s = reader.scenario(root, path)
+    return replace(s, overrides=tuple(f"{p}={v}" for p, v in sets)) if sets else s
+
+
+def _override_pairs(overrides: Overrides) -> list[tuple[str, str]]:
+    """(PATH, VALUE as YAML text) of each override; a mapping's values are dumped as YAML flow."""
+    if isinstance(overrides, str):
+        overrides = [overrides]
+    if isinstance(overrides, Mapping):
+        pairs = []
+        for p, v in overrides.items():
+            override_path(p)
+            text = yaml.safe_dump(_plain(v), default_flow_style=True, width=1 << 20).strip()
+            pairs.append((p, text.removesuffix("\n...").strip()))
+        return pairs
+    return [parse_override(o) for o in overrides]
 
 
 def load_scenarios(
-    paths: Iterable[str | Path], robots: str | Path | None = None, robot: str | None = None
+    paths: Iterable[str | Path],
+    robots: str | Path | None = None,
+    robot: str | None = None,
+    overrides: Overrides = (),
 ) -> list[Scenario]:
     """Files as given, a directory as every *.yaml and *.yml in it (sorted); names must be unique
     across the batch. Every problem of every file is reported: one ScenarioError, in file order."""
@@ -410,7 +486,7 @@ def load_scenarios(
                 problems.append(f"{p}: directory holds no *.yaml or *.yml scenario files")
         for f in files:
             try:
-                s = load_scenario(f, robots, robot)
+                s = load_scenario(f, robots, robot, overrides)
             except ScenarioError as e:
                 problems += e.problems
                 continue

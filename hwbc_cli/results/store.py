@@ -57,8 +57,11 @@ class RunRecord:
 
 
 def scenario_hash(scenario: Scenario) -> str:
-    """Identifies a resolved scenario: its every field (robot name included) and its robot's files."""
+    """Identifies a resolved scenario: its every field (robot name included), its robot's files and
+    the overrides it was made with."""
     text = json.dumps(scenario.to_dict(), sort_keys=True) + scenario.robot_digest
+    if scenario.overrides:  # a run with --set never mixes with the file's, even if a value is unchanged
+        text += json.dumps(scenario.overrides)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -217,6 +220,7 @@ def _identity(scenario: Scenario, variant: str, started: float) -> dict[str, Any
         "run_id": f"{time.strftime('%Y%m%dT%H%M%S', time.gmtime(started))}-{uuid.uuid4().hex[:8]}",
         "scenario": scenario.to_dict(),
         "scenario_file": str(scenario.path),
+        "overrides": list(scenario.overrides),
         "scenario_hash": scenario_hash(scenario),
         "variant": variant,
         "robot": scenario.robot,
