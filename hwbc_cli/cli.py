@@ -6,11 +6,12 @@ Exit codes: 0 all runs ok; 1 a run fell or failed; 2 bad input (nothing written)
 from __future__ import annotations
 
 import contextlib
+import json
 import logging
 import sys
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 from rich.console import Console
@@ -26,13 +27,24 @@ if TYPE_CHECKING:  # the CLI imports the heavy modules only in the command that 
 
 app = typer.Typer(
     no_args_is_help=True,
-    add_completion=False,
+    add_completion=True,  # --install-completion / --show-completion for bash, zsh, fish, PowerShell
     help="Reproduce Henze, Dietrich & Ott (RA-L 2016) in MuJoCo: run scenarios, compare the three variants.\n\n"
     "Exit codes: 0 all runs ok; 1 a run fell or failed; 2 bad input (nothing written).",
 )
-# Not a terminal (a log file, a pipe): no width to fit, so no table cell is ever cut short.
+# Not a terminal (a log file, a pipe): no width to fit, so no table cell is ever cut short. rich
+# honours NO_COLOR (https://no-color.org) and TERM=dumb itself.
 console = Console() if sys.stdout.isatty() else Console(width=100_000)
 err_console = Console(stderr=True)
+SetOption = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--set",
+        metavar="PATH=VALUE",
+        help="override a scenario field, VALUE in YAML (repeatable): --set controller.gains.K_c=[1000,1000,2000] "
+        "--set duration=4 --set loads[0].mass=2.5",
+    ),
+]
+JsonOption = Annotated[bool, typer.Option("--json", help="print JSON on stdout (keys: docs/cli.md)")]
 
 
 def _handle_signals() -> None:
@@ -138,9 +150,14 @@ def _interrupted_before() -> str:
 @app.command("list")
 def list_robots(
     robots: Annotated[Path | None, typer.Option(help="robots folder (default: robots/ of hwbc)")] = None,
+    frames: Annotated[
+        bool, typer.Option("--frames", help="the frames a scenario can name, per robot (references, loads)")
+    ] = False,
+    json_out: JsonOption = False,
     debug: Annotated[bool, typer.Option(help="show tracebacks")] = False,
 ) -> None:
-    """List the robots with their actuated joints, mass and height."""
+    """List the robots with their actuated joints, mass and height (--frames: what a scenario's
+    references and loads can name)."""
     _logging(debug)
     from hwbc_cli.control.params import for_robot
     from hwbc_cli.model.robot import load_robot, robots_dir, straight_height
@@ -150,31 +167,75 @@ def list_robots(
     names = robot_folders(root)  # every folder, so that one without robot.yaml is reported, not skipped
     if not names:
         raise _bad_input(HwbcError(f"no robots in {root} (a robot is a folder with robot.yaml)"), debug)
-    table = Table(title=f"robots in {root}")
-    for col in ("robot", "actuated joints", "mass [kg]", "height, joints straight [m]", "joints"):
-        table.add_column(Text(col))  # Text: "[kg]" is not rich markup
+    rows: list[dict[str, Any]] = []
     for name in names:
         try:
             robot = load_robot(name, root)
             for_robot(robot.spec)  # the robot's gains are checked where they are defined
         except HwbcError as exc:
             raise _bad_input(exc, debug) from None
-        top = straight_height(robot)
-        table.add_row(name, str(robot.n), f"{robot.mass:.2f}", f"{top:.3f}", ", ".join(robot.joint_names))
+        if frames:
+            rows += _frames_of(robot)
+            continue
+        rows.append({"robot": name, "actuated_joints": robot.n, "mass_kg": round(robot.mass, 4),
+                     "height_m": round(straight_height(robot), 4), "joints": list(robot.joint_names)})  # fmt: skip
+    if json_out:
+        typer.echo(json.dumps(rows, indent=2))
+        return
+    title = f"frames a scenario can name, robots in {root}" if frames else f"robots in {root}"
+    heads = ("robot", "name", "kind", "MJCF", "a scenario can use it in") if frames else (
+        "robot", "actuated joints", "mass [kg]", "height, joints straight [m]", "joints")  # fmt: skip
+    table = Table(title=title)
+    for col in heads:
+        table.add_column(Text(col))  # Text: "[kg]" is not rich markup
+    for row in rows:
+        if frames:
+            table.add_row(row["robot"], row["name"], row["kind"], row["mjcf"], row["use"])
+        else:
+            table.add_row(row["robot"], str(row["actuated_joints"]), f"{row['mass_kg']:.2f}",
+                          f"{row['height_m']:.3f}", ", ".join(row["joints"]))  # fmt: skip
     console.print(table)
 
 
-def _load(paths: list[Path], debug: bool, robot: str | None = None) -> list[Scenario]:
-    """The scenarios, and each distinct robot of theirs loaded once (engines included), so that a
-    broken robot is bad input here rather than a failed run later."""
-    from hwbc_cli.experiment.scenario import load_scenarios
+def _frames_of(robot: Any) -> list[dict[str, str]]:
+    """What a scenario can name on this robot: `com` and the roles (references: and the evaluated
+    quantities), the contacts, then every site and body of the robot file (loads' frame)."""
+    spec = robot.spec
+    rows = [{"robot": spec.name, "name": "com", "kind": "com", "mjcf": "(whole body)",
+             "use": "references.com, com_pos_err, com_rot_err"}]  # fmt: skip
+    for role, site in spec.frames.items():
+        uses = f"references.{role}, loads[].frame, {role}_pos_err, {role}_rot_err"
+        rows.append({"robot": spec.name, "name": role, "kind": "role", "mjcf": f"site {site}", "use": uses})
+    for c in spec.contacts:
+        rows.append({"robot": spec.name, "name": c.name, "kind": "contact", "mjcf": f"site {c.frame}",
+                     "use": "loads[].frame"})  # fmt: skip
+    names = spec.mjcf_names
+    for kind in ("site", "body"):
+        for n in names[kind]:
+            rows.append({"robot": spec.name, "name": n, "kind": kind, "mjcf": kind, "use": "loads[].frame"})
+    return rows
+
+
+def _load(
+    paths: list[Path],
+    debug: bool,
+    robot: str | None = None,
+    overrides: list[str] | None = None,
+    json_problems: bool = False,
+) -> list[Scenario]:
+    """The scenarios with the --set overrides, and each distinct robot of theirs loaded once (engines
+    included), so that a broken robot is bad input here rather than a failed run later.
+    json_problems: the problems also as JSON on stdout ({"ok": false, "problems": [...]})."""
+    from hwbc_cli.api import load_all
     from hwbc_cli.model.robot import load_robot, robots_dir
 
     try:
-        loaded = load_scenarios(paths, robot=robot)
+        loaded = load_all(paths, set=overrides or [], robot=robot)
         for name in dict.fromkeys(s.robot for s in loaded):
             load_robot(name, robots_dir())
     except HwbcError as exc:
+        if json_problems:
+            typer.echo(json.dumps({"ok": False, "scenarios": [], "problems": list(exc.problems)}, indent=2))
         raise _bad_input(exc, debug) from None
     return loaded
 
@@ -185,12 +246,36 @@ def validate(
     robot: Annotated[
         str | None, typer.Option(help="robot to check them with instead of the scenario's")
     ] = None,
+    overrides: SetOption = None,
+    print_: Annotated[
+        bool,
+        typer.Option("--print", help="print the resolved scenarios as YAML (a valid scenario file each)"),
+    ] = False,
+    json_out: JsonOption = False,
     debug: Annotated[bool, typer.Option(help="show tracebacks")] = False,
 ) -> None:
-    """Check scenario files (and their robots) without running them."""
+    """Check scenario files (and their robots) without running them. Exit 2 lists every problem."""
+    import yaml
+
+    from hwbc_cli.results.store import scenario_hash
+
     _logging(debug)
-    for s in _load(scenarios, debug, robot):
-        console.print(f"{s.path}: ok ({s.name}, {s.robot}, {', '.join(s.variants)}, {s.duration:g} s)")
+    loaded = _load(scenarios, debug, robot, overrides, json_problems=json_out)
+    if print_:
+        docs = [yaml.safe_dump(s.to_dict(), sort_keys=False, allow_unicode=True) for s in loaded]
+        typer.echo("---\n".join(docs), nl=False)
+    elif json_out:
+        rows = [{"file": str(s.path), "ok": True, "name": s.name, "robot": s.robot, "variants": list(s.variants),
+                 "duration": s.duration, "overrides": list(s.overrides), "scenario_hash": scenario_hash(s)}
+                for s in loaded]  # fmt: skip
+        typer.echo(json.dumps({"ok": True, "scenarios": rows, "problems": []}, indent=2))
+    else:
+        for s in loaded:
+            sets = f", {len(s.overrides)} override{'s' * (len(s.overrides) != 1)}" if s.overrides else ""
+            console.print(
+                f"{s.path}: ok ({s.name}, {s.robot}, {', '.join(s.variants)}, {s.duration:g} s{sets})",
+                highlight=False,
+            )
 
 
 @app.command()
@@ -198,24 +283,42 @@ def run(
     scenarios: Annotated[list[Path], typer.Argument(help="scenario files or folders (a folder is a batch)")],
     variant: Annotated[list[str] | None, typer.Option(help="run only this variant (repeatable)")] = None,
     robot: Annotated[str | None, typer.Option(help="robot to use instead of the scenario's")] = None,
-    out_arg: Annotated[str, typer.Option("--out", help="results folder")] = "results",
+    overrides: SetOption = None,
+    out_arg: Annotated[
+        str | None,
+        typer.Option(
+            "--out",
+            help="results folder (default: a new runs/<date-time>/; make reproduce-figures: results/)",
+        ),
+    ] = None,
     jobs: Annotated[int, typer.Option(min=1, help="runs in parallel processes")] = 1,
+    json_out: JsonOption = False,
+    quiet: Annotated[
+        bool,
+        typer.Option(
+            "--quiet", "-q", help="no progress bars and no results table (warnings and errors only)"
+        ),
+    ] = False,
     debug: Annotated[bool, typer.Option(help="show tracebacks")] = False,
 ) -> None:
-    """Run scenarios in MuJoCo; write time series, run.json, summary.csv and figures."""
+    """Run scenarios in MuJoCo; write time series, run.json, summary.csv and figures.
+
+    Writes to a new folder runs/<date-time>/ unless --out names one, and says where it wrote."""
+    from hwbc_cli.api import check_variants, fresh_folder
+    from hwbc_cli.api import run as run_all
     from hwbc_cli.results.lock import check_usable, folder_lock
-    from hwbc_cli.run.base import BatchInterrupted, run_batch
+    from hwbc_cli.run.base import BatchInterrupted
 
     _logging(debug)
     _handle_signals()
-    if not out_arg.strip():
+    if out_arg is not None and not out_arg.strip():
         raise _bad_input(HwbcError("--out: an empty folder name (give a folder, e.g. --out results)"), debug)
-    out = Path(out_arg)
-    loaded = _load(scenarios, debug, robot)
+    out = Path(out_arg) if out_arg is not None else fresh_folder()
+    loaded = _load(scenarios, debug, robot, overrides)
     variant = list(dict.fromkeys(variant or []))  # a variant given twice runs once
     pairs = [(s, v) for s in loaded for v in (variant or s.variants)]
     try:  # every check before anything is written: bad input leaves no folder behind
-        _check_variants(loaded, variant)
+        check_variants(loaded, variant)
         check_usable(out)
     except HwbcError as exc:
         raise _bad_input(exc, debug) from None
@@ -229,15 +332,20 @@ def run(
         except HwbcError as exc:
             raise _bad_input(exc, debug) from None
         try:
-            with _progress_bar(pairs) as update:
-                records = run_batch(pairs, out, jobs, update)
+            with _progress_bar(pairs, quiet) as update:
+                records = run_all(loaded, variants=variant, out=out, jobs=jobs, progress=update).records()
         except BatchInterrupted as exc:
             records, interrupted = exc.records, str(exc)
         except OSError as exc:  # the results folder went away or filled up between two runs
             _say("error", f"--out {out}: {exc.filename or out}: {exc.strerror}")
             raise typer.Exit(code=1) from None
-        _results_table(records, out)
+        if json_out:
+            typer.echo(json.dumps(_results_json(records, out, len(pairs), interrupted), indent=2))
+        elif not quiet:
+            _results_table(records, out)
         _stale_notes(loaded, records, out)
+    if not quiet:
+        _say("note", f"results in {out}/ (`hwbc compare {out}`)")
     if interrupted:
         _say("warning", f"interrupted ({interrupted}) while writing the summaries: rerun to rebuild them")
     if len(records) < len(pairs):
@@ -247,28 +355,27 @@ def run(
         raise typer.Exit(code=1)
 
 
-def _check_variants(loaded: list[Scenario], variants: list[str]) -> None:
-    """Every --variant is known and listed by every scenario."""
-    from hwbc_cli.control.variants import get_variant
-
-    for v in variants:
-        get_variant(v)
-    for s in loaded:
-        missing = [v for v in variants if v not in s.variants]
-        if missing:
-            raise HwbcError(
-                f"{s.path}: --variant {', '.join(missing)}: the scenario lists only {', '.join(s.variants)} "
-                "(add it to the scenario's `variants` to run it)"
-            )
+def _results_json(records: list[RunRecord], out: Path, planned: int, interrupted: str) -> dict[str, Any]:
+    """`hwbc run --json`: the results table, and what did not run."""
+    runs = [{"scenario": r.scenario, "variant": r.variant, "status": r.status, "reason": r.reason,
+             "joint_limits": list(r.joint_limits), "folder": str(r.folder)} for r in records]  # fmt: skip
+    return {"folder": str(out), "ok": all(r.status == "ok" for r in records) and len(records) == planned
+            and not interrupted, "runs": runs, "not_started": planned - len(records),
+            "interrupted": interrupted or None}  # fmt: skip
 
 
 @contextlib.contextmanager
-def _progress_bar(pairs: list[tuple[Scenario, str]]) -> Iterator[Callable[[str, float], None]]:
-    """A bar per run on stderr; yields update(run key, fraction)."""
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+def _progress_bar(
+    pairs: list[tuple[Scenario, str]], quiet: bool = False
+) -> Iterator[Callable[[str, float], None]]:
+    """A bar per run on stderr, with the time left; yields update(run key, fraction)."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
+    if quiet:
+        yield lambda key, f: None
+        return
     columns = (TextColumn("{task.description:<32}"), BarColumn(), TextColumn("{task.percentage:>5.1f}%"),
-               TimeElapsedColumn())  # fmt: skip
+               TimeElapsedColumn(), TextColumn("eta"), TimeRemainingColumn())  # fmt: skip
     with Progress(*columns, console=err_console, transient=False) as bar:
         tasks = {f"{s.name}/{v}": bar.add_task(f"{s.name}/{v}", total=1.0) for s, v in pairs}
         yield lambda key, f: bar.update(tasks[key], completed=f)
@@ -310,6 +417,41 @@ def _stale_notes(loaded: list[Scenario], records: list[RunRecord], out: Path) ->
                 f"{out / s.name / 'summary.csv'} includes {v} from an earlier run "
                 f"({info.get('started', '?')}, status {info.get('status', '?')}, {what})",
             )
+
+
+@app.command("new-scenario")
+def new_scenario(
+    name: Annotated[
+        str, typer.Argument(help="the scenario's name (results/<name>/; letters, digits, _ or -)")
+    ],
+    template: Annotated[
+        str, typer.Option("--from", help="a scenario of scenarios/ (com_step, hand_loads, ...) or a file")
+    ] = "com_step",
+    out: Annotated[Path | None, typer.Option("--out", help="file to write (default: ./NAME.yaml)")] = None,
+    force: Annotated[bool, typer.Option(help="overwrite an existing file")] = False,
+    debug: Annotated[bool, typer.Option(help="show tracebacks")] = False,
+) -> None:
+    """Write a commented scenario file to start from: a copy of a paper scenario with the schema
+    (every key, its range and default) on top and the paper's claims commented out."""
+    from hwbc_cli.api import new_scenario_text
+    from hwbc_cli.experiment.scenario import load_scenario
+    from hwbc_cli.results.store import write_atomic
+
+    _logging(debug)
+    target = out or Path(f"{name}.yaml")
+    try:
+        text = new_scenario_text(name, template)
+        if target.exists() and not force:
+            raise HwbcError(f"{target}: exists (--force to overwrite it, or --out another file)")
+        if target.parent != Path() and not target.parent.is_dir():
+            raise HwbcError(f"{target.parent}: no such folder")
+    except HwbcError as exc:
+        raise _bad_input(exc, debug) from None
+    write_atomic(target, text)
+    s = load_scenario(target)  # what it wrote is a valid scenario (new_scenario_text checked it too)
+    console.print(
+        f"wrote {target} ({s.name}, from {template}): `hwbc validate {target}`, `hwbc run {target}`"
+    )
 
 
 @app.command()
@@ -381,8 +523,6 @@ def bench(
 ) -> None:
     """Controller tick per part (median, p99) and the closed-loop real-time factor, per robot and
     variant, all advanced in lockstep (robots and variants compared under the same host phases)."""
-    import json
-
     from hwbc_cli.control.params import QP_BACKENDS
     from hwbc_cli.control.variants import VARIANTS, get_variant
     from hwbc_cli.experiment.bench import format_table, run_bench
