@@ -38,13 +38,14 @@ from hwbc_cli.experiment.scenario import (
     load_scenarios,
     scenario_from_dict,
 )
+from hwbc_cli.results import compare as tables
 from hwbc_cli.results.claims import Verdict, evaluate_all
 from hwbc_cli.results.lock import check_usable
 from hwbc_cli.results.store import RunRecord, run_status
 from hwbc_cli.results.timeseries import read_timeseries
 from hwbc_cli.run.base import run_batch
 
-__all__ = ["Results", "Run", "fresh_folder", "load", "load_all", "open_results", "run"]
+__all__ = ["Results", "Run", "compare", "fresh_folder", "load", "load_all", "open_results", "run"]
 RUNS_ROOT = Path("runs")  # where `hwbc run` and api.run write unless told otherwise
 Source = str | Path | Mapping[str, Any] | Scenario
 Progress = Callable[[str, float], None]  # (scenario/variant, fraction done)
@@ -208,6 +209,25 @@ def open_results(folder: str | Path) -> Results:
     if not runs:
         raise HwbcError(f"{folder}: no runs (no <scenario>/<variant>/run.json)")
     return Results(folder, [], runs)
+
+
+def compare(
+    a: Results | str | Path,
+    b: Results | str | Path | None = None,
+    *,
+    tolerance: float = tables.RELATIVE_TOLERANCE,
+    floor: float = tables.ABSOLUTE_FLOOR,
+) -> pd.DataFrame:
+    """One results folder (a Results or its path): the tidy table of `hwbc compare --format csv`
+    (kind metric or claim; docs/compare.md). Two: the before/after table of `hwbc compare OLD NEW`,
+    a = old, b = new (kind scenario, metric or claim; old, new, change, rel_change, flagged, note),
+    a metric flagged when it moved by more than max(tolerance·|old|, floor). Damaged folders raise
+    HwbcError with every problem."""
+    old = tables.read_results(a.folder if isinstance(a, Results) else Path(a))
+    if b is None:
+        return tables.tidy(old)
+    new = tables.read_results(b.folder if isinstance(b, Results) else Path(b))
+    return tables.diff_tidy(tables.before_after(old, new, tables.Tolerance(tolerance, floor)))
 
 
 @dataclass(frozen=True)

@@ -456,55 +456,146 @@ def new_scenario(
 
 @app.command()
 def compare(
-    folder: Annotated[Path, typer.Argument(help="results folder")] = Path("results"),
-    format: Annotated[str, typer.Option("--format", help="table | md | csv")] = "table",
+    folders: Annotated[
+        list[Path] | None,
+        typer.Argument(
+            help="a results folder (default: results), or two, OLD NEW: a before/after", show_default=False
+        ),
+    ] = None,
+    format: Annotated[
+        str | None,
+        typer.Option(
+            "--format",
+            help="table | md | csv | json (default: table); csv is one tidy table (columns below)",
+            show_default=False,
+        ),
+    ] = None,
+    json_out: Annotated[bool, typer.Option("--json", help="the same as --format json")] = False,
     check: Annotated[
-        bool, typer.Option("--check", help="exit 1 unless every claim is held (for CI pipelines)")
+        bool,
+        typer.Option(
+            "--check",
+            help="exit 1 unless every claim is held (for CI pipelines); with OLD NEW: exit 1 if a value "
+            "changed beyond the tolerance or a claim is newly not held",
+        ),
     ] = False,
+    tolerance: Annotated[
+        float | None,
+        typer.Option(help="OLD NEW: the relative change that counts, |new-old|/|old| (default 0.01)"),
+    ] = None,
+    floor: Annotated[
+        float | None,
+        typer.Option(help="OLD NEW: the absolute change (m or rad) below which none counts (default 1e-6)"),
+    ] = None,
     debug: Annotated[bool, typer.Option(help="show tracebacks")] = False,
 ) -> None:
-    """Scenario × variant table of the key metrics, with the paper's claims checked.
+    """Scenario × variant table of the key metrics, with the paper's claims checked; with two
+    folders, OLD NEW side by side (docs/compare.md).
 
     With --check the exit code is the verdict: 0 if every claim is held, 1 if one is NOT held,
-    invalid (a run fell, failed, was interrupted or touched a joint limit) or not run."""
-    from hwbc_cli.results.compare import compare as build
-    from hwbc_cli.results.compare import to_markdown
+    invalid (a run fell, failed, was interrupted or touched a joint limit) or not run. With OLD NEW
+    it gates on the changes: 1 if a value changed by more than both --tolerance (relative) and
+    --floor (absolute), a run's status or joint limits changed, a row is in one folder only, or a
+    claim held in OLD is not held in NEW. A damaged folder is exit 2.
+
+    --format csv, one folder: one row per scenario × variant × quantity × statistic, then one per
+    claim: kind (metric | claim), scenario, robot, variant, quantity, unit, statistic, value (full
+    precision; a claim's ratio), status, joint_limits, claim, subject, others, low, high, verdict,
+    why. Two folders: kind (scenario | metric | claim), scenario, variant, quantity, unit,
+    statistic, old, new, change, rel_change, flagged, present, status_old, status_new,
+    joint_limits_old, joint_limits_new, claim, verdict_old, verdict_new, note. --json: the same rows
+    as objects, {folder, metrics, claims} or {old, new, tolerance, flagged, scenarios, metrics,
+    claims}; NaN as null."""
+    import math
+
+    from hwbc_cli.results import compare as cmp
 
     _logging(debug)
-    if format not in ("table", "md", "csv"):
-        raise _bad_input(HwbcError(f"--format: '{format}' is not one of table, md, csv"), debug)
-    try:
-        if not folder.is_dir():
-            raise HwbcError(f"{folder}: no such folder (run `hwbc run --out {folder}` first)")
-        metrics, claims, verdicts = build(folder)
-    except HwbcError as exc:
-        raise _bad_input(exc, debug) from None
-    except (OSError, ValueError, KeyError) as exc:  # a damaged summary.csv or run.json
-        raise _bad_input(
-            HwbcError(f"{folder}: cannot read the results: {type(exc).__name__}: {exc}"), debug
-        ) from exc
-    if format == "csv":
-        typer.echo(metrics.to_csv(index=False), nl=False)
-        typer.echo(claims.to_csv(index=False), nl=False)
-    elif format == "md":
-        typer.echo(
-            "### Metrics\n\n" + to_markdown(metrics) + "\n\n### Paper claims\n\n" + to_markdown(claims)
-        )
-    else:
-        for title, df in (("metrics", metrics), ("paper claims", claims)):
+    paths = folders or [Path("results")]
+    fmt = format or ("json" if json_out else "table")
+    wrong = []
+    if len(paths) > 2:
+        wrong.append(f"compare takes one results folder or two (OLD NEW), not {len(paths)}")
+    if fmt not in ("table", "md", "csv", "json"):
+        wrong.append(f"--format: '{fmt}' is not one of table, md, csv, json")
+    elif json_out and fmt != "json":
+        wrong.append(f"--json and --format {fmt}: give one of them")
+    for name, x in (("--tolerance", tolerance), ("--floor", floor)):
+        if x is not None and len(paths) != 2:
+            wrong.append(f"{name}: applies to a before/after of two folders (OLD NEW)")
+        elif x is not None and not (math.isfinite(x) and x >= 0):
+            wrong.append(f"{name}: {x:g} must be a finite number >= 0")
+    if wrong:
+        raise _bad_input(HwbcError(*wrong), debug)
+    loaded: list[cmp.Results] = []
+    problems: list[str] = []
+    for folder in paths:
+        try:
+            if not folder.is_dir():
+                raise HwbcError(f"{folder}: no such folder (run `hwbc run --out {folder}` first)")
+            loaded.append(cmp.read_results(folder))
+        except HwbcError as exc:
+            problems += exc.problems
+        except (OSError, ValueError, KeyError) as exc:  # a damaged summary.csv or run.json
+            problems.append(f"{folder}: cannot read the results: {type(exc).__name__}: {exc}")
+    if problems:
+        raise _bad_input(HwbcError(*problems), debug)
+
+    def show(tables: list[tuple[str, Any]]) -> None:
+        for title, df in tables:
             table = Table(title=title)
             for col in df.columns:
-                table.add_column(str(col), overflow="fold")
+                table.add_column(Text(str(col)), overflow="fold")
             for row in df.itertuples(index=False):
-                table.add_row(*(str(x) for x in row))
+                table.add_row(*(Text(str(x)) for x in row))  # Text: "[m]" is not rich markup
             console.print(table)
-    failing = [vd for vd in verdicts if vd.label != "held"]
+
+    if len(loaded) == 2:
+        default = cmp.Tolerance()
+        tol = cmp.Tolerance(
+            default.relative if tolerance is None else tolerance, default.absolute if floor is None else floor
+        )
+        ba = cmp.before_after(loaded[0], loaded[1], tol)
+        head = f"OLD {paths[0]}, NEW {paths[1]}; tolerance {tol.describe()}: {cmp.diff_summary(ba)}"
+        scenarios, metrics, claims = cmp.diff_tables(ba)
+        if fmt == "csv":
+            typer.echo(cmp.diff_tidy(ba).to_csv(index=False), nl=False)
+        elif fmt == "json":
+            typer.echo(cmp.dumps(cmp.diff_json(ba)))
+        elif fmt == "md":
+            parts = [("Scenarios", scenarios), ("Metrics", metrics), ("Paper claims", claims)]
+            typer.echo(f"{head}\n\n" + "\n\n".join(f"### {t}\n\n{cmp.to_markdown(df)}" for t, df in parts))
+        else:
+            typer.echo(head)
+            show([("scenarios", scenarios), ("metrics", metrics), ("paper claims", claims)])
+        if check and ba.flagged:
+            for line in cmp.diff_problems(ba):
+                _say("error", line)
+            raise typer.Exit(code=1)
+        return
+    res = loaded[0]
+    if fmt == "csv":
+        typer.echo(cmp.tidy(res).to_csv(index=False), nl=False)
+    elif fmt == "json":
+        typer.echo(cmp.dumps(cmp.to_json(res)))
+    else:
+        metrics, claims = cmp.metrics_table(res.summary), cmp.claims_table(res.verdicts)
+        if fmt == "md":
+            typer.echo(
+                "### Metrics\n\n"
+                + cmp.to_markdown(metrics)
+                + "\n\n### Paper claims\n\n"
+                + cmp.to_markdown(claims)
+            )
+        else:
+            show([("metrics", metrics), ("paper claims", claims)])
+    failing = [vd for vd in res.verdicts if vd.label != "held"]
     if check and failing:
         for vd in failing:
             _say("error", f"{vd.scenario}: {vd.claim.text}: {vd.label} (ratio {vd.ratio:.3g})")
         raise typer.Exit(code=1)
-    if check and not verdicts:
-        _say("error", f"{folder}: no claim to check (the scenarios state none)")
+    if check and not res.verdicts:
+        _say("error", f"{res.folder}: no claim to check (the scenarios state none)")
         raise typer.Exit(code=1)
 
 

@@ -1,4 +1,7 @@
-"""`hwbc compare DIR`: the scenario × variant table and the paper's claims checked on it.
+"""`hwbc compare DIR`: the scenario × variant table and the paper's claims checked on it; for
+scripts the same as one tidy table (`tidy`, TIDY_COLUMNS) or JSON (`to_json`); and `hwbc compare
+OLD NEW`, two folders side by side (`before_after`, DIFF_COLUMNS). docs/compare.md documents the
+columns and keys and the defaults of the tolerance.
 
 The results folder is checked whole before any verdict is computed (`load_results`): a damaged
 folder is an HwbcError with one line per problem, `PATH[:LINE]: what is wrong` (LINE counts the
@@ -84,15 +87,75 @@ class _Run:
     scenario_hash: str | None = None
     evaluate: tuple[str, ...] | None = None
     claims: tuple[Claim, ...] | None = None
+    info: dict[str, Any] | None = None  # the whole run.json, once it is an object
+
+
+@dataclass(frozen=True)
+class Provenance:
+    """Where a run came from, as its run.json says: what the before/after comparison names when two
+    folders' results of a scenario differ in configuration, robot files, code or packages."""
+
+    robot: str
+    robot_digest: str
+    scenario_hash: str
+    git_revision: str
+    packages: dict[str, str]
+    scenario: dict[str, Any]  # the resolved scenario (Scenario.to_dict)
+
+    @classmethod
+    def of(cls, info: dict[str, Any]) -> Provenance:
+        scenario = info.get("scenario")
+        scenario = scenario if isinstance(scenario, dict) else {}
+        packages = info.get("packages")
+        packages = packages if isinstance(packages, dict) else {}
+        return cls(
+            robot=str(info.get("robot", scenario.get("robot", "?"))),
+            robot_digest=str(info.get("robot_digest", "")),
+            scenario_hash=str(info.get("scenario_hash", "")),
+            git_revision=str(info.get("git_revision", "unknown")),
+            packages={str(k): str(v) for k, v in packages.items()},
+            scenario=scenario,
+        )
+
+
+@dataclass(frozen=True)
+class Results:
+    """A results folder checked whole (`read_results`): the stacked summaries, each scenario's
+    claims and their verdicts, and the provenance of every run the summaries include."""
+
+    folder: Path
+    summary: pd.DataFrame  # summary.csv's columns; joint_limits "" when none touched
+    claims: dict[str, tuple[Claim, ...]]  # scenario -> its claims
+    runs: dict[str, dict[str, Provenance]]  # scenario -> variant -> provenance
+    verdicts: list[Verdict]
+
+    def robot(self, scenario: str) -> str:
+        return next(iter(self.runs[scenario].values())).robot
+
+
+def read_results(folder: Path) -> Results:
+    """The results folder, checked whole before any verdict is computed; HwbcError with one line per
+    problem if it is damaged (load_results)."""
+    summary, claims, runs = _read_folder(folder)
+    return Results(folder, summary, claims, runs, evaluate_all(summary, claims))
 
 
 def load_results(folder: Path) -> tuple[pd.DataFrame, dict[str, tuple[Claim, ...]]]:
     """All DIR/<scenario>/summary.csv stacked, and each scenario's claims, read from the resolved
     scenario in the run.json of the runs its summary includes. Raises HwbcError with one argument
     (one line) per problem if anything in the folder is damaged or inconsistent."""
+    summary, claims, _ = _read_folder(folder)
+    return summary, claims
+
+
+def _read_folder(
+    folder: Path,
+) -> tuple[pd.DataFrame, dict[str, tuple[Claim, ...]], dict[str, dict[str, Provenance]]]:
+    """load_results, and the provenance of each run the summaries include."""
     problems = _Problems()
     frames: list[pd.DataFrame] = []
     claims: dict[str, tuple[Claim, ...]] = {}
+    runs: dict[str, dict[str, Provenance]] = {}
     try:
         entries = sorted(folder.iterdir())
     except OSError as exc:
@@ -117,15 +180,18 @@ def load_results(folder: Path) -> tuple[pd.DataFrame, dict[str, tuple[Claim, ...
         if loaded is not None:
             frames.append(loaded[0])
             claims[sdir.name] = loaded[1]
+            runs[sdir.name] = loaded[2]
     if not found:
         raise HwbcError(f"{folder}: no <scenario>/summary.csv found (run `hwbc run` first)")
     if problems.lines():
         raise HwbcError(*problems.lines())
-    return pd.concat(frames, ignore_index=True), claims
+    return pd.concat(frames, ignore_index=True), claims, runs
 
 
-def _load_scenario(sdir: Path, problems: _Problems) -> tuple[pd.DataFrame, tuple[Claim, ...]] | None:
-    """One scenario folder's summary (as a frame) and claims, or None (its problems recorded)."""
+def _load_scenario(
+    sdir: Path, problems: _Problems
+) -> tuple[pd.DataFrame, tuple[Claim, ...], dict[str, Provenance]] | None:
+    """One scenario folder's summary (as a frame), claims and runs, or None (its problems recorded)."""
     path = sdir / "summary.csv"
     header, rows = _summary_rows(path, sdir.name, problems)
     clean = problems.count(path) == 0
@@ -140,7 +206,8 @@ def _load_scenario(sdir: Path, problems: _Problems) -> tuple[pd.DataFrame, tuple
     if header is None or not clean or first is None or first.claims is None:
         return None
     records = [{**r.cells, **r.stats} for r in rows]
-    return pd.DataFrame(records, columns=header), first.claims
+    provenance = {v: Provenance.of(run.info) for v, run in runs.items() if run.info is not None}
+    return pd.DataFrame(records, columns=header), first.claims, provenance
 
 
 def _target(link: Path) -> str:
@@ -355,6 +422,7 @@ def _read_run(sdir: Path, variant: str, problems: _Problems) -> _Run:
     if not isinstance(info, dict):
         problems.add(run.path, f"not a JSON object but {_kind(info)}")
         return run
+    run.info = info
 
     def bad(what: str) -> None:
         problems.add(run.path, what)
@@ -544,3 +612,458 @@ def to_markdown(df: pd.DataFrame) -> str:
     lines = ["| " + " | ".join(cols) + " |", "|" + "|".join("---" for _ in cols) + "|"]
     lines += ["| " + " | ".join(str(v) for v in row) + " |" for row in df.itertuples(index=False)]
     return "\n".join(lines)
+
+
+# --- Machine-readable output: one tidy table (docs/compare.md) -------------------------------------
+
+# The columns of `hwbc compare --format csv` on one folder, in order, and what each holds: one row
+# per scenario × variant × quantity × statistic (kind `metric`), then one per claim (kind `claim`),
+# so that a script filters rows instead of parsing two tables or a formatted cell.
+TIDY_COLUMNS: dict[str, str] = {
+    "kind": "metric (one statistic of one run) or claim (a paper claim checked on the metrics)",
+    "scenario": "the scenario's name (its folder)",
+    "robot": "the robot the scenario ran on (run.json robot)",
+    "variant": "metric: int_over_com, com_over_int or hro; claim: empty",
+    "quantity": "the error evaluated, e.g. hand_r_pos_err (a claim: the quantity it compares)",
+    "unit": "m or rad; claim: 1 (the value is a ratio)",
+    "statistic": "peak, rms or steady_state (a claim: the statistic it compares)",
+    "value": "metric: the statistic at full precision (empty: NaN, a run without samples after t = 0); "
+    "claim: the ratio max(subject) / min(others) (empty: a variant not run; inf: a zero denominator, or a "
+    "NaN statistic of an invalid claim's run)",
+    "status": "metric: the run's status (ok, fell, interrupted, error, running); claim: empty",
+    "joint_limits": "metric: the joints that touched a limit, +-joined (empty: none); claim: empty",
+    "claim": "claim: the paper's words; metric: empty",
+    "subject": "claim: the variants the ratio's numerator is the largest of, +-joined",
+    "others": "claim: the variants the ratio's denominator is the smallest of, +-joined",
+    "low": "claim: the claim holds if low <= ratio <= high",
+    "high": "claim: see low",
+    "verdict": "claim: held, NOT held, invalid (a run did not end ok or touched a joint limit) or not run",
+    "why": "claim, invalid: which runs did not end ok or touched a joint limit",
+}
+# The columns of `hwbc compare OLD NEW --format csv`: one row per scenario (kind `scenario`: what
+# differs between the two folders' runs), per scenario × variant × quantity × statistic (`metric`)
+# and per claim (`claim`), present in either folder.
+DIFF_COLUMNS: dict[str, str] = {
+    "kind": "scenario (its configuration, code and packages in OLD vs NEW), metric or claim",
+    "scenario": "the scenario's name",
+    "variant": "metric: the variant; otherwise empty",
+    "quantity": "metric, claim: the quantity",
+    "unit": "metric: m or rad; claim: 1 (old and new are ratios)",
+    "statistic": "metric, claim: peak, rms or steady_state",
+    "old": "metric: the statistic in OLD; claim: the ratio in OLD (empty: absent or NaN)",
+    "new": "the same in NEW",
+    "change": "new - old",
+    "rel_change": "(new - old) / |old| (inf: old is 0 and new is not)",
+    "flagged": "True if the row counts as a change for --check: a metric beyond the tolerance, whose "
+    "status or joint limits changed, or present in one folder only; a claim held in OLD (or absent) "
+    "that is not held in NEW",
+    "present": "both, old or new: the folders the row is in",
+    "status_old": "metric: the run's status in OLD",
+    "status_new": "metric: the run's status in NEW",
+    "joint_limits_old": "metric: the joints that touched a limit in OLD, +-joined",
+    "joint_limits_new": "metric: the same in NEW",
+    "claim": "claim: the paper's words",
+    "verdict_old": "claim: held, NOT held, invalid or not run in OLD (empty: absent)",
+    "verdict_new": "claim: the same in NEW",
+    "note": "why a row is flagged; for a scenario: what differs (configuration keys, robot files, "
+    "code revision, package versions) or that nothing does",
+}
+# A change counts beyond max(RELATIVE_TOLERANCE * |old|, ABSOLUTE_FLOOR): the drift guard's bounds
+# (tests/claim_runs.py: what another BLAS build or solver round-off may change), so a before/after
+# flags what the test suite would call a different result; docs/compare.md has the magnitudes.
+RELATIVE_TOLERANCE = 0.01
+ABSOLUTE_FLOOR = 1e-6  # m or rad: below every peak and rms, above most residuals of a settled run
+MAX_KEYS_SHOWN = 3  # configuration keys named per scenario in a note
+
+
+def _verdict_word(vd: Verdict) -> str:
+    """The verdict without its reason (tidy rows carry the reason in `why`)."""
+    return "invalid" if vd.why else {True: "held", False: "NOT held", None: "not run"}[vd.held]
+
+
+def _metric_rows(res: Results) -> list[dict[str, Any]]:
+    rows = []
+    for rec in res.summary.to_dict("records"):
+        base = {
+            "scenario": rec["scenario"], "robot": res.robot(rec["scenario"]), "variant": rec["variant"],
+            "quantity": rec["quantity"], "unit": rec["unit"],
+        }  # fmt: skip
+        for stat in STATS:
+            rows.append({
+                **base, "statistic": stat, "value": float(rec[stat]), "status": rec["status"],
+                "joint_limits": rec["joint_limits"],
+            })  # fmt: skip
+    return rows
+
+
+def _claim_rows(res: Results) -> list[dict[str, Any]]:
+    return [
+        {
+            "scenario": vd.scenario,
+            "robot": res.robot(vd.scenario),
+            "quantity": vd.claim.quantity,
+            "unit": "1",
+            "statistic": vd.claim.statistic,
+            "ratio": vd.ratio,
+            "claim": vd.claim.text,
+            "subject": list(vd.claim.subject),
+            "others": list(vd.claim.others),
+            "low": vd.claim.low,
+            "high": vd.claim.high,
+            "verdict": _verdict_word(vd),
+            "why": vd.why,
+        }
+        for vd in res.verdicts
+    ]
+
+
+def tidy(res: Results) -> pd.DataFrame:
+    """The one tidy table of a folder (TIDY_COLUMNS): metric rows, then claim rows."""
+    rows: list[dict[str, Any]] = [{"kind": "metric", **r} for r in _metric_rows(res)]
+    for r in _claim_rows(res):
+        rows.append({
+            "kind": "claim", **r, "value": r.pop("ratio"), "subject": "+".join(r["subject"]),
+            "others": "+".join(r["others"]),
+        })  # fmt: skip
+    return pd.DataFrame(rows, columns=list(TIDY_COLUMNS))
+
+
+def _json_ready(x: Any) -> Any:
+    """JSON has no NaN or infinity: null (the verdict or status says why), at any depth (a
+    run.json's resolved scenario that a before/after quotes may hold a NaN too)."""
+    if isinstance(x, dict):
+        return {k: _json_ready(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_json_ready(v) for v in x]
+    return None if isinstance(x, float) and not math.isfinite(x) else x
+
+
+def _joints(text: str) -> list[str]:
+    return text.split("+") if text else []
+
+
+def to_json(res: Results) -> dict[str, Any]:
+    """`hwbc compare --json` on one folder: {folder, metrics, claims}, the tidy rows as objects
+    (docs/compare.md); lists as JSON lists, NaN and infinity as null."""
+    metrics = [{**r, "joint_limits": _joints(r["joint_limits"])} for r in _metric_rows(res)]
+    return {
+        "folder": str(res.folder),
+        "metrics": _json_ready(metrics),
+        "claims": _json_ready(_claim_rows(res)),
+    }
+
+
+def dumps(doc: dict[str, Any]) -> str:
+    """JSON text as the CLI prints it; strict JSON (no NaN), so any parser reads it."""
+    return json.dumps(_json_ready(doc), indent=2, allow_nan=False, ensure_ascii=False)
+
+
+# --- Before/after: two folders side by side -------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Tolerance:
+    """A change counts when it is beyond both the relative tolerance and the absolute floor: the
+    floor keeps the residual errors of a settled run (1e-8 to 1e-5 m or rad) from being flagged for
+    noise, the relative tolerance judges everything above (docs/compare.md: the defaults)."""
+
+    relative: float = RELATIVE_TOLERANCE
+    absolute: float = ABSOLUTE_FLOOR
+
+    def beyond(self, old: float, new: float) -> bool:
+        if math.isnan(old) or math.isnan(new):
+            return math.isnan(old) != math.isnan(new)
+        return abs(new - old) > max(self.relative * abs(old), self.absolute)
+
+    def describe(self) -> str:
+        return f"{self.relative * 100:g} % relative, absolute floor {self.absolute:g} (m or rad)"
+
+
+@dataclass(frozen=True)
+class BeforeAfter:
+    """Two folders compared (`before_after`): per scenario what differs in how its runs came about,
+    and the metric and claim rows (DIFF_COLUMNS) of either folder."""
+
+    old: Results
+    new: Results
+    tolerance: Tolerance
+    scenarios: list[dict[str, Any]]  # kind scenario, with the structured differences for JSON
+    metrics: list[dict[str, Any]]
+    claims: list[dict[str, Any]]
+
+    @property
+    def flagged(self) -> list[dict[str, Any]]:
+        return [r for r in self.metrics + self.claims if r["flagged"]]
+
+
+def _change(old: float, new: float) -> tuple[float, float]:
+    """(new - old, (new - old) / |old|); NaN where a side is missing or NaN."""
+    change = new - old
+    if math.isnan(change):
+        return math.nan, math.nan
+    if old == 0:
+        return change, 0.0 if change == 0 else math.copysign(math.inf, change)
+    return change, change / abs(old)
+
+
+def _flatten(value: Any, prefix: str = "") -> dict[str, Any]:
+    """A resolved scenario as dotted keys (controller.gains.K_c); a list of objects by index
+    (claims[0].bounds), a list of numbers as one value (a gain vector is one setting)."""
+    if isinstance(value, dict):
+        out: dict[str, Any] = {}
+        for k, v in value.items():
+            out.update(_flatten(v, f"{prefix}.{k}" if prefix else str(k)))
+        return out or {prefix: {}}
+    if isinstance(value, list) and any(isinstance(v, dict | list) for v in value):
+        out = {}
+        for i, v in enumerate(value):
+            out.update(_flatten(v, f"{prefix}[{i}]"))
+        return out or {prefix: []}
+    return {prefix: value}
+
+
+_ABSENT = "(absent)"
+
+
+def _config_changes(old: Provenance, new: Provenance) -> list[dict[str, Any]]:
+    """The keys of the resolved scenario (and the robot files' digest) that differ: what a changed
+    scenario_hash is made of (store.scenario_hash)."""
+    a, b = _flatten(old.scenario), _flatten(new.scenario)
+    out = [
+        {"key": k, "old": a.get(k, _ABSENT), "new": b.get(k, _ABSENT)}
+        for k in list(a) + [k for k in b if k not in a]
+        if a.get(k, _ABSENT) != b.get(k, _ABSENT)
+    ]
+    if old.robot_digest != new.robot_digest:
+        out.append({"key": "robot_digest", "old": old.robot_digest, "new": new.robot_digest})
+    return out
+
+
+def _versions(runs: dict[str, Provenance]) -> tuple[list[str], dict[str, list[str]]]:
+    """The code revisions and each package's versions of a scenario's runs (the runs of one summary
+    may come from different invocations)."""
+    revisions = sorted({p.git_revision for p in runs.values()})
+    packages: dict[str, set[str]] = {}
+    for p in runs.values():
+        for name, version in p.packages.items():
+            packages.setdefault(name, set()).add(version)
+    return revisions, {k: sorted(v) for k, v in packages.items()}
+
+
+def _short(revisions: list[str]) -> str:
+    return "+".join(r[:7] + ("-dirty" if r.endswith("-dirty") else "") for r in revisions)
+
+
+def _scenario_row(name: str, old: Results, new: Results) -> dict[str, Any]:
+    row: dict[str, Any] = {"kind": "scenario", "scenario": name, "flagged": False}
+    if name not in new.runs or name not in old.runs:
+        side = "old" if name in old.runs else "new"
+        return {**row, "present": side, "note": f"only in {side.upper()}"}
+    a, b = old.runs[name], new.runs[name]
+    pa, pb = next(iter(a.values())), next(iter(b.values()))  # one configuration per summary
+    config = _config_changes(pa, pb) if pa.scenario_hash != pb.scenario_hash else []
+    rev_a, pkg_a = _versions(a)
+    rev_b, pkg_b = _versions(b)
+    packages = [
+        {"package": k, "old": pkg_a.get(k, []), "new": pkg_b.get(k, [])}
+        for k in list(pkg_a) + [k for k in pkg_b if k not in pkg_a]
+        if pkg_a.get(k) != pkg_b.get(k)
+    ]
+    notes = []
+    if pa.scenario_hash != pb.scenario_hash:
+        shown = [f"{c['key']} {_show(c['old'])} → {_show(c['new'])}" for c in config[:MAX_KEYS_SHOWN]]
+        more = len(config) - MAX_KEYS_SHOWN
+        shown += [f"and {more} more key{'s' if more > 1 else ''}"] if more > 0 else []
+        what = ", ".join(shown) or f"scenario_hash {pa.scenario_hash} → {pb.scenario_hash}"
+        notes.append(f"configuration differs: {what}")
+    if rev_a != rev_b:
+        notes.append(f"code revision differs: {_short(rev_a)} → {_short(rev_b)}")
+    if packages:
+        pk = ", ".join(
+            f"{p['package']} {'+'.join(p['old']) or '-'} → {'+'.join(p['new']) or '-'}" for p in packages
+        )
+        notes.append(f"package versions differ: {pk}")
+    return {
+        **row, "present": "both", "note": "; ".join(notes) or "same configuration, code and packages",
+        "robot_old": pa.robot, "robot_new": pb.robot, "scenario_hash_old": pa.scenario_hash,
+        "scenario_hash_new": pb.scenario_hash, "configuration": config, "git_revision_old": rev_a,
+        "git_revision_new": rev_b, "packages": packages,
+    }  # fmt: skip
+
+
+def _present(in_old: bool, in_new: bool) -> str:
+    return "both" if in_old and in_new else "old" if in_old else "new"
+
+
+def _metric_diffs(old: Results, new: Results, tol: Tolerance) -> list[dict[str, Any]]:
+    def keyed(res: Results) -> dict[tuple[str, str, str, str], dict[str, Any]]:
+        return {(r["scenario"], r["variant"], r["quantity"], r["statistic"]): r for r in _metric_rows(res)}
+
+    a, b = keyed(old), keyed(new)
+    rows = []
+    for key in list(a) + [k for k in b if k not in a]:
+        ra, rb = a.get(key), b.get(key)
+        x = ra["value"] if ra else math.nan
+        y = rb["value"] if rb else math.nan
+        change, rel = _change(x, y)
+        notes = []
+        if ra is None or rb is None:
+            notes.append(f"only in {'OLD' if rb is None else 'NEW'}")
+        else:
+            if tol.beyond(x, y):
+                notes.append("beyond the tolerance" if not math.isnan(change) else "NaN on one side")
+            if ra["status"] != rb["status"]:
+                notes.append(f"status {ra['status']} → {rb['status']}")
+            if ra["joint_limits"] != rb["joint_limits"]:
+                was, now = ra["joint_limits"] or "none", rb["joint_limits"] or "none"
+                notes.append(f"joint limits {was} → {now}")
+        unit = (ra or rb or {})["unit"]
+        rows.append({
+            "kind": "metric", "scenario": key[0], "variant": key[1], "quantity": key[2], "unit": unit,
+            "statistic": key[3], "old": x, "new": y, "change": change, "rel_change": rel,
+            "flagged": bool(notes), "present": _present(ra is not None, rb is not None),
+            "status_old": ra["status"] if ra else "", "status_new": rb["status"] if rb else "",
+            "joint_limits_old": ra["joint_limits"] if ra else "",
+            "joint_limits_new": rb["joint_limits"] if rb else "", "note": "; ".join(notes),
+        })  # fmt: skip
+    return rows
+
+
+def _claim_diffs(old: Results, new: Results) -> list[dict[str, Any]]:
+    def keyed(res: Results) -> dict[tuple[str, str, int], dict[str, Any]]:
+        out: dict[tuple[str, str, int], dict[str, Any]] = {}
+        for r in _claim_rows(res):  # a claim is known by its scenario and words (k: the same words again)
+            k = sum(1 for s, t, _ in out if (s, t) == (r["scenario"], r["claim"]))
+            out[(r["scenario"], r["claim"], k)] = r
+        return out
+
+    a, b = keyed(old), keyed(new)
+    rows = []
+    for key in list(a) + [k for k in b if k not in a]:
+        ra, rb = a.get(key), b.get(key)
+        x = ra["ratio"] if ra else math.nan
+        y = rb["ratio"] if rb else math.nan
+        va, vb = (ra["verdict"] if ra else ""), (rb["verdict"] if rb else "")
+        flagged = vb != "held" and va in ("held", "")
+        if ra is None or rb is None:
+            side = "OLD" if rb is None else "NEW"
+            note = f"only in {side}" + (f", where it is {va or vb}" if flagged else "")
+        elif va != vb:
+            why = rb["why"] if vb == "invalid" else ""
+            note = f"{'FLIPPED' if flagged else 'changed'}: {va} → {vb}" + (f" ({why})" if why else "")
+        else:
+            note = ""
+        ref = rb or ra or {}
+        change, rel = _change(x, y)
+        rows.append({
+            "kind": "claim", "scenario": key[0], "quantity": ref["quantity"], "unit": "1",
+            "statistic": ref["statistic"], "old": x, "new": y, "change": change, "rel_change": rel,
+            "flagged": flagged, "present": _present(ra is not None, rb is not None), "claim": key[1],
+            "verdict_old": va, "verdict_new": vb, "note": note,
+        })  # fmt: skip
+    return rows
+
+
+def before_after(old: Results, new: Results, tolerance: Tolerance | None = None) -> BeforeAfter:
+    """OLD and NEW side by side: a scenario whose configuration differs is compared all the same
+    (that is what a before/after is for) and the difference is named in its scenario row."""
+    tol = tolerance or Tolerance()
+    names = list(old.runs) + [n for n in new.runs if n not in old.runs]
+    return BeforeAfter(
+        old, new, tol, [_scenario_row(n, old, new) for n in names], _metric_diffs(old, new, tol),
+        _claim_diffs(old, new),
+    )  # fmt: skip
+
+
+def diff_tidy(ba: BeforeAfter) -> pd.DataFrame:
+    """The one tidy table of a before/after (DIFF_COLUMNS): scenario, metric, then claim rows."""
+    return pd.DataFrame(ba.scenarios + ba.metrics + ba.claims, columns=list(DIFF_COLUMNS))
+
+
+def diff_json(ba: BeforeAfter) -> dict[str, Any]:
+    """`hwbc compare OLD NEW --json` (docs/compare.md)."""
+
+    def records(rows: list[dict[str, Any]], drop: tuple[str, ...]) -> list[dict[str, Any]]:
+        return _json_ready([{k: v for k, v in r.items() if k not in drop} for r in rows])
+
+    metrics = [
+        {
+            **r,
+            "joint_limits_old": _joints(r["joint_limits_old"]),
+            "joint_limits_new": _joints(r["joint_limits_new"]),
+        }
+        for r in ba.metrics
+    ]
+    return {
+        "old": str(ba.old.folder), "new": str(ba.new.folder),
+        "tolerance": {"relative": ba.tolerance.relative, "absolute": ba.tolerance.absolute},
+        "flagged": len(ba.flagged), "scenarios": records(ba.scenarios, ("kind", "flagged")),
+        "metrics": records(metrics, ("kind",)), "claims": records(ba.claims, ("kind", "variant")),
+    }  # fmt: skip
+
+
+def _g(x: float, digits: int = 3) -> str:
+    return "–" if math.isnan(x) else f"{x:.{digits}g}"
+
+
+def _pct(x: float) -> str:
+    if math.isnan(x):
+        return "–"
+    return f"{x:+.0%}" if math.isinf(x) else f"{x * 100:+.1f} %"
+
+
+def diff_summary(ba: BeforeAfter) -> str:
+    """One line: how many values changed, claims flipped, rows in one folder only."""
+    values = [r for r in ba.metrics if r["present"] == "both"]
+    changed = sum(r["flagged"] for r in values)
+    flipped = sum(r["flagged"] for r in ba.claims)
+    alone = sum(r["present"] != "both" for r in ba.metrics + ba.claims)
+    claims = f"{flipped} claim{'s' if flipped != 1 else ''} newly not held"
+    rows = f"{alone} row{'s' if alone != 1 else ''} in one folder only"
+    return f"{changed} of {len(values)} values changed beyond the tolerance, {claims}, {rows}"
+
+
+def diff_tables(ba: BeforeAfter) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
+    """The before/after for humans (table, md): scenarios, metrics, claims; 3 digits, a flag column."""
+
+    def value(x: float, status: str) -> str:
+        return _g(x) + (f" ({status})" if status not in ("ok", "") else "")
+
+    scenarios = pd.DataFrame(
+        [{"scenario": r["scenario"], "in": r["present"], "differences": r["note"]} for r in ba.scenarios]
+    )
+    metrics = pd.DataFrame([
+        {
+            "scenario": r["scenario"], "variant": r["variant"], "quantity": f"{r['quantity']} [{r['unit']}]",
+            "statistic": r["statistic"], "old": value(r["old"], r["status_old"]),
+            "new": value(r["new"], r["status_new"]), "change": _g(r["change"]),
+            "rel. change": _pct(r["rel_change"]),
+            "flag": f"CHANGED ({r['note']})" if r["flagged"] else "",
+        }
+        for r in ba.metrics
+    ])  # fmt: skip
+    claims = pd.DataFrame([
+        {
+            "scenario": r["scenario"], "claim (paper)": r["claim"],
+            "old": f"{r['verdict_old']} ({_g(r['old'])})" if r["verdict_old"] else "–",
+            "new": f"{r['verdict_new']} ({_g(r['new'])})" if r["verdict_new"] else "–",
+            "flag": r["note"],
+        }
+        for r in ba.claims
+    ])  # fmt: skip
+    return scenarios, metrics, claims
+
+
+def diff_problems(ba: BeforeAfter) -> list[str]:
+    """What `--check` reports for a before/after, one line per flagged row."""
+    out = []
+    for r in ba.flagged:
+        if r["kind"] == "claim":
+            ratios = f"ratio {_g(r['old'])} → {_g(r['new'])}"
+            out.append(f"{r['scenario']}: {r['claim']}: {r['note']} ({ratios})")
+        else:
+            what = f"{r['scenario']} {r['variant']} {r['quantity']} {r['statistic']}"
+            out.append(
+                f"{what}: {_g(r['old'], 4)} → {_g(r['new'], 4)} ({_pct(r['rel_change'])}): {r['note']}"
+            )
+    return out
