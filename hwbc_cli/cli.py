@@ -637,6 +637,147 @@ def bench(
     typer.echo(json.dumps(result, indent=2) if json_out else format_table(result))
 
 
+# --- hwbc render, contacts, view (issue 15): see the robot; the work is in hwbc_cli/render/ ---
+
+if TYPE_CHECKING:
+    from hwbc_cli.render.replay import Run
+
+
+@contextlib.contextmanager
+def _render_bar(description: str) -> Iterator[Callable[[float], None]]:
+    """One bar on stderr for a render; yields update(fraction)."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+    columns = (TextColumn("{task.description:<32}"), BarColumn(), TextColumn("{task.percentage:>5.1f}%"),
+               TimeElapsedColumn(), TimeRemainingColumn())  # fmt: skip
+    with Progress(*columns, console=err_console, transient=False) as bar:
+        task = bar.add_task(description, total=1.0)
+        yield lambda f: bar.update(task, completed=f)
+
+
+def _runs_of(path: Path, debug: bool) -> list[Run]:
+    """The runs `path` names (a run folder, or a scenario folder's variant folders), or bad input."""
+    from hwbc_cli.render.replay import load_run, resolve
+
+    try:
+        return [load_run(p) for p in resolve(path)]
+    except HwbcError as exc:
+        raise _bad_input(exc, debug) from None
+
+
+@app.command()
+def render(
+    path: Annotated[
+        Path, typer.Argument(help="a run folder (DIR/<scenario>/<variant>) or a scenario folder")
+    ],
+    out: Annotated[
+        Path | None, typer.Option("--out", help="video file, .mp4 or .gif (default PATH/video.mp4)")
+    ] = None,
+    fps: Annotated[float, typer.Option(help="frames per second of the video")] = 30.0,
+    size: Annotated[str, typer.Option(help="WIDTHxHEIGHT of each run's view, pixels (even)")] = "640x480",
+    camera: Annotated[str, typer.Option(help="track (follows the CoM) | fixed")] = "track",
+    speed: Annotated[float, typer.Option(help="simulated seconds per second of video")] = 1.0,
+    contacts: Annotated[
+        bool, typer.Option("--contacts/--no-contacts", help="also write each run's contacts.png")
+    ] = True,
+    debug: Annotated[bool, typer.Option(help="show tracebacks")] = False,
+) -> None:
+    """Replay runs from their time series as a video (MuJoCo offscreen, H.264 mp4 or GIF). A scenario
+    folder shows its variants side by side, in the paper's legend order, on one clock."""
+    _logging(debug)
+    from hwbc_cli.render import gl
+
+    gl.select_backend()  # before anything imports mujoco: EGL renders without a display
+    try:
+        gl.check_import()
+    except HwbcError as exc:
+        raise _bad_input(exc, debug) from None
+    from hwbc_cli.render import video
+    from hwbc_cli.render.contacts import write_contacts
+    from hwbc_cli.render.replay import robot_of
+
+    try:
+        settings = video.Settings(*video.parse_size(size), fps=fps, speed=speed, camera=camera)
+        settings.check()
+        runs = _runs_of(path, debug)
+        target = out or path / "video.mp4"
+        video.check_output(target)
+        robots = {r.robot: robot_of(r) for r in runs}
+    except HwbcError as exc:
+        raise _bad_input(exc, debug) from None
+    try:
+        with video.Video(runs, target, settings, robots) as job:  # the GL context starts here
+            with _render_bar(f"{path.name} ({len(runs)} run{'s' if len(runs) > 1 else ''})") as update:
+                info = job.write(update)
+        console.print(
+            f"{info.path}: {info.frames} frames, {info.width}x{info.height}, {info.duration:.2f} s simulated "
+            f"at {fps:g} fps, speed {speed:g} (rendered in {info.wall_s:.1f} s, {info.ms_per_frame:.0f} ms per frame)"
+        )
+        if contacts:
+            for run in runs:
+                console.print(f"{write_contacts(run, robots[run.robot].contacts)}: contact view")
+    except HwbcError as exc:  # no GL backend: nothing was written
+        raise _bad_input(exc, debug) from None
+    except OSError as exc:
+        _say("error", f"{exc.filename or target}: {exc.strerror or exc}")
+        raise typer.Exit(code=1) from None
+
+
+@app.command("contacts")
+def contacts_cmd(
+    path: Annotated[Path, typer.Argument(help="a run folder, or a scenario folder (each of its runs)")],
+    out: Annotated[
+        Path | None, typer.Option("--out", help="PNG file (one run only; default RUN/contacts.png)")
+    ] = None,
+    debug: Annotated[bool, typer.Option(help="show tracebacks")] = False,
+) -> None:
+    """Per sole: measured and commanded centre of pressure in the sole rectangle, and the normal force."""
+    _logging(debug)
+    from hwbc_cli.render.contacts import write_contacts
+    from hwbc_cli.render.replay import robot_of
+
+    runs = _runs_of(path, debug)
+    try:
+        if out is not None and (len(runs) > 1 or out.suffix.lower() != ".png"):
+            raise HwbcError(
+                f"--out {out}: one .png file, for a run folder (a scenario folder has {len(runs)})"
+            )
+        for run in runs:
+            console.print(f"{write_contacts(run, robot_of(run).contacts, out)}: contact view")
+    except HwbcError as exc:
+        raise _bad_input(exc, debug) from None
+    except OSError as exc:
+        _say("error", f"{exc.filename or out}: {exc.strerror or exc}")
+        raise typer.Exit(code=1) from None
+
+
+@app.command()
+def view(
+    path: Annotated[Path, typer.Argument(help="a run folder (DIR/<scenario>/<variant>)")],
+    speed: Annotated[float, typer.Option(help="simulated seconds per second")] = 1.0,
+    debug: Annotated[bool, typer.Option(help="show tracebacks")] = False,
+) -> None:
+    """Replay a run in MuJoCo's interactive viewer: space plays/pauses, arrows step, Home restarts."""
+    _logging(debug)
+    from hwbc_cli.render import gl
+
+    if not gl.has_display():
+        raise _bad_input(
+            HwbcError("hwbc view needs a desktop (DISPLAY and WAYLAND_DISPLAY are unset): "
+                      f"make a video instead, `hwbc render {path}`"), debug,
+        )  # fmt: skip
+    runs = _runs_of(path, debug)
+    if len(runs) != 1:
+        raise _bad_input(
+            HwbcError(f"{path}: a scenario folder; view one of its runs, e.g. {runs[0].folder}"), debug
+        )
+    if not 0.01 <= speed <= 100:
+        raise _bad_input(HwbcError(f"--speed: {speed:g} must be in 0.01 .. 100 (1: real time)"), debug)
+    from hwbc_cli.render.view import view as replay_in_viewer
+
+    replay_in_viewer(runs[0], speed)
+
+
 def main() -> None:
     """Run the CLI: every error is one `error:` line (typer's usage errors too), Ctrl-C exits 1."""
     try:

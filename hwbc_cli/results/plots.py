@@ -16,6 +16,7 @@ from hwbc_cli.control.variants import legend_order  # noqa: E402
 from hwbc_cli.experiment.references import primary_signal  # noqa: E402
 from hwbc_cli.experiment.scenario import Scenario  # noqa: E402
 
+MARKERS = 12  # markers per line: enough to tell the lines apart in grey, few enough not to hide them
 YLABELS = {
     "hand_r_pos_err": "Euclidean error of the\nright hand position [m]",
     "hand_r_rot_err": "Orientation error of\nthe right hand [rad]",
@@ -42,14 +43,21 @@ def scenario_figure(
         df, info = series[variant.name]
         df = df[df["t"] >= 0]
         name = variant.label + ("" if info["status"] == "ok" else f" ({info['status']})")
+        # markers evenly in time, MARKERS per line, shifted per variant so that they never sit on each other
+        n = max(1, len(df) // MARKERS)
+        every = (variant.legend_rank * n // 3, n)
         for ax, q in zip(axes[1:], scenario.evaluate, strict=True):
-            ax.plot(df["t"], df[q], color=variant.color, linestyle=variant.linestyle, label=name)
+            ax.plot(df["t"], df[q], color=variant.color, linestyle=variant.linestyle, marker=variant.marker,
+                    markevery=every, markersize=4.5, markerfacecolor="white", lw=1.3, label=name)  # fmt: skip
     for ax, q in zip(axes[1:], scenario.evaluate, strict=True):
         ax.set_ylabel(YLABELS[q])
         ax.set_ylim(bottom=0)
         ax.grid(alpha=0.3)
     axes[0].grid(alpha=0.3)
-    axes[1].legend(loc="upper right", fontsize=8)
+    # above the top panel, outside every axes: a legend inside covered data in 3 of the 5 figures
+    handles, labels = axes[1].get_legend_handles_labels()
+    axes[0].legend(handles, labels, loc="lower center", bbox_to_anchor=(0.5, 1.02), ncol=len(labels),
+                   fontsize=8, frameon=False, handlelength=3.2, columnspacing=1.2)  # fmt: skip
     axes[-1].set_xlabel("Time [s]")
     axes[-1].set_xlim(0, scenario.duration)
     fig.suptitle(f"{scenario.name}: {scenario.paper}", fontsize=10)

@@ -1,0 +1,239 @@
+"""A finished run read back for replay: its time series → a MuJoCo qpos per logged row, and the
+frame times of a video.
+
+The time series logs the plant's true state in pinocchio's convention (experiment/loop.STATE_BASE,
+then q_<joint>): base position, base quaternion (x, y, z, w), joint angles. That is all a replay
+needs: re-posing MuJoCo's model from it (mj_kinematics) puts every body where the simulation had
+it, to the round-off of the CSV's 9 significant digits. Rows are 200 Hz; a frame shows the last row
+at or before its time (sample and hold: at most 5 ms old, and every drawn pose is one that happened).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+import pandas as pd
+
+from hwbc_cli.control.variants import REGISTRY, legend_order
+from hwbc_cli.errors import HwbcError
+from hwbc_cli.experiment.loop import STATE_BASE
+from hwbc_cli.model.robot import Robot, load_robot
+from hwbc_cli.model.state import quat_xyzw_to_wxyz
+from hwbc_cli.results.store import run_status
+from hwbc_cli.results.timeseries import read_timeseries
+
+log = logging.getLogger(__name__)
+RUN_FILES = ("run.json", "timeseries.csv")
+
+
+@dataclass(frozen=True)
+class Load:
+    """A static load of the run's scenario (plant/disturbances.StaticLoad as run.json records it)."""
+
+    target: str
+    mass: float
+    onset: float
+
+
+@dataclass(frozen=True, eq=False)
+class Run:
+    """One run folder: run.json and the time series (rows cut short by a killed writer dropped)."""
+
+    folder: Path
+    info: dict[str, Any]
+    series: pd.DataFrame
+    status: str  # ok | fell | interrupted | error (a `running` run whose process is gone: interrupted)
+    reason: str
+    loads: tuple[Load, ...] = field(default=())
+
+    @property
+    def variant(self) -> str:
+        return str(self.info.get("variant", self.folder.name))
+
+    @property
+    def label(self) -> str:
+        """The variant's paper label (control/variants.py), or its name if the registry lacks it."""
+        v = REGISTRY.get(self.variant)
+        return v.label if v is not None else self.variant
+
+    @property
+    def scenario(self) -> str:
+        return str(self.info.get("scenario", {}).get("name", self.folder.parent.name))
+
+    @property
+    def paper(self) -> str:
+        return str(self.info.get("scenario", {}).get("paper", ""))
+
+    @property
+    def robot(self) -> str:
+        return str(self.info.get("robot", ""))
+
+    @property
+    def t(self) -> np.ndarray:
+        return self.series["t"].to_numpy(dtype=float)
+
+    @property
+    def t_end(self) -> float:
+        return float(self.series["t"].iloc[-1])
+
+
+def is_run_dir(folder: Path) -> bool:
+    return (Path(folder) / "run.json").is_file()
+
+
+def load_run(folder: Path) -> Run:
+    """A run folder as `hwbc run` writes it; HwbcError (one line) if it cannot be replayed."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise HwbcError(f"{folder}: no such folder")
+    if not (folder / "run.json").is_file():
+        raise HwbcError(
+            f"{folder}: no run.json (a run folder holds run.json and timeseries.csv, as `hwbc run` writes them)"
+        )
+    try:
+        info = json.loads((folder / "run.json").read_text())
+    except (OSError, ValueError) as exc:
+        raise HwbcError(f"{folder / 'run.json'}: unreadable ({exc})") from None
+    if not isinstance(info, dict) or not isinstance(info.get("scenario"), dict) or not info.get("robot"):
+        raise HwbcError(f"{folder / 'run.json'}: not a run.json of hwbc (no scenario or robot in it)")
+    path = folder / "timeseries.csv"
+    if not path.is_file():
+        scenario = info["scenario"].get("name", folder.parent.name)
+        raise HwbcError(
+            f"{folder}: no timeseries.csv (the committed results hold none: run it again, e.g. "
+            f"`hwbc run scenarios/{scenario}.yaml --variant {info.get('variant', folder.name)} --out DIR`)"
+        )
+    try:
+        series = read_timeseries(path)
+    except (OSError, ValueError, pd.errors.ParserError) as exc:
+        raise HwbcError(f"{path}: unreadable ({type(exc).__name__}: {exc})") from None
+    if series.empty or "t" not in series:
+        raise HwbcError(f"{path}: no rows (the run ended before its first logged instant)")
+    status, reason = run_status(info)
+    loads = tuple(
+        Load(str(ld["frame"]), float(ld["mass"]), float(ld.get("onset", 0.0)))
+        for ld in info["scenario"].get("loads", [])
+    )
+    return Run(folder, info, series, status, reason, loads)
+
+
+def scenario_runs(folder: Path) -> list[Path]:
+    """The run folders of a scenario folder (its subfolders holding run.json), in the paper's legend
+    order; folders of variants the registry does not know come last, by name."""
+    folder = Path(folder)
+    subs = sorted(p for p in folder.iterdir() if p.is_dir() and is_run_dir(p)) if folder.is_dir() else []
+    known = [v.name for v in legend_order([p.name for p in subs if p.name in REGISTRY])]
+    return [folder / v for v in known] + [p for p in subs if p.name not in REGISTRY]
+
+
+def resolve(path: Path) -> list[Path]:
+    """The run folders that `hwbc render PATH` shows: PATH itself if it is a run folder, else the
+    run folders inside it (a scenario folder: one tile per variant)."""
+    path = Path(path)
+    if not path.is_dir():
+        raise HwbcError(f"{path}: no such folder (give a run folder or a scenario folder of `hwbc run`)")
+    if is_run_dir(path):
+        return [path]
+    runs = scenario_runs(path)
+    if not runs:
+        raise HwbcError(
+            f"{path}: neither a run folder (run.json, timeseries.csv) nor a scenario folder with "
+            "variant folders in it"
+        )
+    return runs
+
+
+def qpos_rows(series: pd.DataFrame, robot: Robot) -> np.ndarray:
+    """(rows, nq) MuJoCo qpos of every logged row: the base pose and the joints from the time
+    series, the locked joints at their locked values (robot.yaml), everything else at qpos0."""
+    joints = [f"q_{j}" for j in robot.joint_names]
+    base = STATE_BASE[:7]
+    missing = [c for c in (*base, *joints) if c not in series]
+    if missing:
+        raise HwbcError(
+            f"the time series lacks {len(missing)} state columns of robot {robot.name} "
+            f"({', '.join(missing[:4])}{', …' if len(missing) > 4 else ''}): written by another hwbc "
+            "version or for another robot"
+        )
+    sm, m = robot.state_map, robot.mj_model
+    qpos = np.tile(m.qpos0, (len(series), 1))
+    for name, value in robot.spec.locked_joints.items():
+        qpos[:, m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)]] = value
+    b = series[list(base)].to_numpy(dtype=float)
+    quat = b[:, 3:7] / np.linalg.norm(b[:, 3:7], axis=1, keepdims=True)  # 9 digits: renormalise
+    a = sm.free_qpos
+    qpos[:, a : a + 3] = b[:, :3]
+    qpos[:, a + 3 : a + 7] = quat_xyzw_to_wxyz(quat)
+    qpos[:, sm.qpos_idx] = series[joints].to_numpy(dtype=float)
+    return qpos
+
+
+class Replay:
+    """A run's poses on a MuJoCo model of its robot (the robot's scene, or a model compiled from it
+    with the same joints, e.g. with a render-only floor texture: video.scene_model)."""
+
+    def __init__(self, run: Run, robot: Robot | None = None, model: mujoco.MjModel | None = None) -> None:
+        self.run = run
+        self.robot = robot or robot_of(run)
+        self.model = model if model is not None else self.robot.mj_model
+        if self.model.nq != self.robot.mj_model.nq:
+            raise HwbcError(f"replay model of {self.robot.name}: {self.model.nq} qpos, the robot has "
+                            f"{self.robot.mj_model.nq}")  # fmt: skip
+        self.data = mujoco.MjData(self.model)
+        self.t = run.t
+        self.qpos = qpos_rows(run.series, self.robot)
+        finite = np.isfinite(self.qpos).all(axis=1)
+        if not finite.all():  # a run that ended in an error can log a last non-finite state
+            self.qpos[~finite] = self.qpos[np.flatnonzero(finite)[-1]] if finite.any() else self.model.qpos0
+
+    def index(self, t: float) -> int:
+        """The row shown at time t: the last one at or before t (the first before the series starts)."""
+        k = int(np.searchsorted(self.t, t + 1e-9, side="right")) - 1
+        return min(max(k, 0), len(self.t) - 1)
+
+    def pose(self, k: int) -> mujoco.MjData:
+        """The model re-posed at row k (positions of every body, geom and site; no dynamics)."""
+        self.data.qpos[:] = self.qpos[k]
+        mujoco.mj_kinematics(self.model, self.data)
+        return self.data
+
+    def com(self, data: mujoco.MjData | None = None) -> np.ndarray:
+        """The whole-body CoM of the posed model [m, W] (the model's masses: no plant model error)."""
+        d = data if data is not None else self.data
+        mass = self.model.body_mass
+        return (mass @ d.xipos) / mass.sum()
+
+    def site(self, name: str) -> int:
+        """The site id of a role or contact name of the robot (hand_r, sole_l …)."""
+        return self.robot.site_ids[name]
+
+
+def robot_of(run: Run) -> Robot:
+    robot = load_robot(run.robot)
+    recorded = run.info.get("robot_digest")
+    if recorded and recorded != robot.spec.digest:
+        log.warning(
+            "%s: robot %s's files changed since the run (digest %s, now %s): the replay poses today's model",
+            run.folder, robot.name, recorded, robot.spec.digest,
+        )  # fmt: skip
+    return robot
+
+
+def frame_times(t_start: float, t_end: float, fps: float, speed: float) -> np.ndarray:
+    """Simulated times of a video's frames: t_start, then every speed/fps seconds up to t_end."""
+    step = speed / fps
+    n = int(math.floor((t_end - t_start) / step + 1e-9)) + 1
+    return t_start + step * np.arange(max(n, 1))
+
+
+def start_time(runs: list[Run]) -> float:
+    """Videos start at the scenario's t = 0 (the settling before it is quiet standing), or at the
+    first row of a run interrupted before then."""
+    return min(max(0.0, float(r.t[0])) if r.t_end >= 0.0 else float(r.t[0]) for r in runs)
