@@ -7,7 +7,7 @@ export OPENBLAS_NUM_THREADS := 1
 export OMP_NUM_THREADS := 1
 export MPLBACKEND := Agg
 
-.PHONY: help install lock test test-fast check lint reproduce-figures bench clean
+.PHONY: help install lock previews test test-fast check lint reproduce-figures bench clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  %-20s %s\n", $$1, $$2}'
@@ -44,13 +44,20 @@ lint: $(STAMP)  ## ruff lint + format check, mypy, import-linter contracts (the 
 
 check: lint test  ## lint + types + tests
 
-reproduce-figures: $(STAMP)  ## every paper scenario, all variants, on TORO (results/) and Talos (results/talos/)
+reproduce-figures: $(STAMP)  ## every paper scenario, all variants, on TORO (results/) and Talos (results/talos/), and the previews
 	$(VENV)/bin/hwbc run scenarios/ --out results --jobs 2
 	$(VENV)/bin/hwbc compare results --format md > results/comparison.md
 	$(VENV)/bin/hwbc run scenarios/ --robot talos --out results/talos --jobs 2
 	$(VENV)/bin/hwbc compare results/talos --format md > results/talos/comparison.md
+	$(MAKE) --no-print-directory previews || echo "warning: no previews (hwbc render needs OpenGL: EGL or OSMesa)"
 	@cat results/comparison.md
 	@echo; echo "## Talos"; echo; cat results/talos/comparison.md
+
+previews: $(STAMP)  ## the README's animated previews (results/*/preview.gif) from the time series of make reproduce-figures
+	for s in com_step hand_step hand_loads; do \
+	  $(VENV)/bin/hwbc render results/$$s --out results/$$s/preview.gif --size 320x240 --fps 10 --no-contacts || exit 1; done
+	for s in com_rotation hand_trajectory; do \
+	  $(VENV)/bin/hwbc render results/$$s --out results/$$s/preview.gif --size 320x240 --fps 10 --speed 2 --no-contacts || exit 1; done
 
 bench: $(STAMP)  ## controller tick and closed-loop benchmarks
 	$(VENV)/bin/hwbc bench
