@@ -44,6 +44,7 @@ log = logging.getLogger(__name__)
 __all__ = ["FLOAT_FORMAT", "ResultsStore", "RunRecord", "run_status", "scenario_hash", "write_atomic"]
 RUN_FILES = ("timeseries.csv", "run.json")
 SCENARIO_FILES = ("summary.csv", "figure.png", "figure.pdf")
+RENDERED = ("video.mp4", "contacts.png")  # made from a run by `hwbc render`: stale once it reruns
 
 
 @dataclass(frozen=True)
@@ -108,9 +109,9 @@ class ResultsStore:
         loop's sink)."""
         folder = self.run_dir(scenario.name, variant)
         folder.mkdir(parents=True, exist_ok=True)
-        for stale in (*RUN_FILES, *(f.name for f in folder.glob(".*.tmp*"))):
+        for stale in (*RUN_FILES, *RENDERED, *(f.name for f in folder.glob(".*.tmp*"))):
             (folder / stale).unlink(missing_ok=True)
-        for stale in SCENARIO_FILES:
+        for stale in (*SCENARIO_FILES, "video.mp4"):  # the side-by-side video shows this run too
             (folder.parent / stale).unlink(missing_ok=True)
         identity = self._begun[(scenario.name, variant)] = _identity(scenario, variant, time.time())
         info = {"status": "running", "reason": "", **identity}

@@ -91,3 +91,17 @@ def test_a_results_folder_never_mixes_runs_of_two_robots(tmp_path):
     spec = robots / "toro" / "robot.yaml"
     spec.write_text(spec.read_text().replace("r_hip_z: 130.0", "r_hip_z: 131.0"))
     assert scenario_hash(load_scenario(scenario, robots)) != scenario_hash(a)
+
+
+def test_a_new_run_removes_the_videos_made_of_the_old_one(tmp_path):
+    """hwbc render writes video.mp4 and contacts.png next to a run (and a scenario's side-by-side
+    video.mp4): a rerun removes them, so no video shows other data than its folder holds."""
+    scenario = load_scenario(short_scenario(tmp_path))
+    s = store.ResultsStore(tmp_path / "out")
+    run = s.run_dir(scenario.name, "hro")
+    run.mkdir(parents=True)
+    stale = [run / "video.mp4", run / "contacts.png", run.parent / "video.mp4", run.parent / "preview.gif"]
+    for f in stale:
+        f.write_bytes(b"old")
+    s.begin(scenario, "hro").close()
+    assert [f.exists() for f in stale] == [False, False, False, True]  # a preview is made on purpose
