@@ -778,6 +778,56 @@ def view(
     replay_in_viewer(runs[0], speed)
 
 
+@app.command("push-limit")
+def push_limit(
+    scenario: Annotated[
+        Path, typer.Argument(help="the scenario file to push (its pushes and timing are replaced)")
+    ] = Path("scenarios/push_recovery.yaml"),
+    robot: Annotated[list[str] | None, typer.Option(help="robot (repeatable; default: the file's)")] = None,
+    variant: Annotated[
+        list[str] | None, typer.Option(help="variant (repeatable; default: the file's)")
+    ] = None,
+    direction: Annotated[
+        list[str] | None, typer.Option(help="forward | backward | sideways (repeatable; default: all)")
+    ] = None,
+    out: Annotated[Path, typer.Option(help="folder for the runs and push_limit.json / .md")] = Path(
+        "runs/push-limit"
+    ),
+    first: Annotated[float, typer.Option(help="first impulse tried [N·s]; doubled while it survives")] = 16.0,
+    tol: Annotated[float, typer.Option(help="absolute tolerance [N·s]")] = 0.5,
+    rel_tol: Annotated[float, typer.Option(help="relative tolerance (of the impulse survived)")] = 0.02,
+    duration: Annotated[float, typer.Option(help="push duration [s], whole milliseconds")] = 0.1,
+    jobs: Annotated[int, typer.Option(min=1, help="bisections in parallel processes")] = 1,
+    keep_series: Annotated[bool, typer.Option(help="keep every run's timeseries.csv")] = False,
+    debug: Annotated[bool, typer.Option(help="show tracebacks")] = False,
+) -> None:
+    """The largest push on the pelvis each variant survives, per direction: a bisection over the
+    impulse (hwbc_cli/pushlimit.py; short runs: settle 1 s, push at 0.5 s, 3 s). Prints the table."""
+    from hwbc_cli import pushlimit
+    from hwbc_cli.control.variants import get_variant
+    from hwbc_cli.experiment.scenario import load_scenario
+
+    _logging(debug)
+    try:
+        for v in variant or []:
+            get_variant(v)
+        for d in direction or []:
+            if d not in pushlimit.DIRECTIONS:
+                raise HwbcError(f"--direction: {d!r} is not one of {', '.join(pushlimit.DIRECTIONS)}")
+        cells = []
+        for r in dict.fromkeys(robot or [load_scenario(scenario).robot]):  # each checked with a push
+            s = load_scenario(scenario, robot=r, overrides=pushlimit.overrides("forward", first, duration))
+            for v in dict.fromkeys(variant or s.variants):
+                for d in dict.fromkeys(direction or pushlimit.DIRECTIONS):
+                    cell = pushlimit.Cell(str(scenario), r, v, d, first, tol, rel_tol, duration, keep_series)
+                    cells.append(cell)
+    except HwbcError as exc:
+        raise _bad_input(exc, debug) from None
+    records = pushlimit.push_limits(cells, out, jobs)
+    typer.echo(pushlimit.table(records), nl=False)
+    _say("note", f"wrote {out / 'push_limit.json'} and {out / 'push_limit.md'}")
+
+
 def main() -> None:
     """Run the CLI: every error is one `error:` line (typer's usage errors too), Ctrl-C exits 1."""
     try:

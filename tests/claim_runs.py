@@ -13,11 +13,17 @@ from hwbc_cli.results.store import RunRecord
 from hwbc_cli.run.base import run_batch
 
 ROOT = Path(__file__).resolve().parent.parent
+# the paper's five scenarios (scenarios/ also holds scenarios the paper does not have: push_recovery)
+PAPER = ("com_rotation", "com_step", "hand_loads", "hand_step", "hand_trajectory")
+PAPER_FILES = [ROOT / "scenarios" / f"{name}.yaml" for name in PAPER]
 
 
-def run_folder(folder: Path, out: Path, robot: str | None = None) -> tuple[list[RunRecord], pd.DataFrame]:
-    """Every scenario of the folder with all its variants (on `robot` instead of the scenarios' own)."""
-    scenarios = load_scenarios([folder], robots_dir(), robot=robot)
+def run_folder(
+    folder: Path | list[Path], out: Path, robot: str | None = None
+) -> tuple[list[RunRecord], pd.DataFrame]:
+    """Every scenario of the folder (or the files) with all its variants (on `robot` instead of the
+    scenarios' own)."""
+    scenarios = load_scenarios([folder] if isinstance(folder, Path) else folder, robots_dir(), robot=robot)
     records = run_batch([(s, v) for s in scenarios for v in s.variants], out, executor=2)
     summary, _ = load_results(out)
     return records, summary

@@ -2,7 +2,8 @@
 
 The variant is data (variants.REGISTRY); this class only wires dynamics → tasks → hierarchy →
 wrench QP. References are given per tick as a `Reference` (tasks.py). The balancing contacts are
-the robot's ContactSet (the soles by default), with the scenario's mu/f_min overrides applied.
+the robot's ContactSet (the soles by default, plus a scenario's support contacts: model/supports.py),
+with the scenario's mu/f_min overrides applied; the interaction task holds the robot's remaining hands.
 """
 
 from __future__ import annotations
@@ -55,10 +56,11 @@ class Controller:
             psi, n, tasks, self.params.qp_backend, self.params.friction,
             self.params.soft_order, self.params.soft_weight_base,
         )  # fmt: skip
-        w = robot.mass * GRAVITY / psi  # F_bal^d: the weight shared equally, CoP at the contact origins
-        self.F_des = np.tile([0.0, 0.0, w, 0.0, 0.0, 0.0], psi)
+        # F_bal^d: the weight shared equally (a contact with f_des, a hand on a support, gets that),
+        # CoP at the contact origins (model/contacts.py)
+        self.F_des = self.contacts.desired_wrenches(robot.mass * GRAVITY)
         self._qp_consts: dict[str, Any] = dict(
-            tau_max=robot.tau_max, F_des=self.F_des, Q_diag=np.tile(np.array(c.Q_diag), psi),
+            tau_max=robot.tau_max, F_des=self.F_des, Q_diag=self.contacts.q_diag(c.Q_diag),
             **self.contacts.qp_constants(),
         )  # fmt: skip
         self.tick_qp = FixedWrenchQP(self.qp, **self._qp_consts)

@@ -24,11 +24,12 @@ from hwbc_cli.control.controller import Controller, TickResult
 from hwbc_cli.control.tasks import Reference
 from hwbc_cli.errors import interrupt_in
 from hwbc_cli.experiment.limits import JointLimitMonitor
-from hwbc_cli.experiment.quantities import rotation_angle
+from hwbc_cli.experiment.quantities import cop_excursion, rotation_angle
 from hwbc_cli.experiment.references import References
 from hwbc_cli.experiment.scenario import Scenario
 from hwbc_cli.model.constants import CONTROL_DT
 from hwbc_cli.model.robot import Robot, load_robot
+from hwbc_cli.model.supports import with_supports
 from hwbc_cli.plant.plant import Plant
 
 log = logging.getLogger(__name__)
@@ -46,6 +47,7 @@ STATE_BASE = [
     f"base_{a}" for a in ("x", "y", "z", "qx", "qy", "qz", "qw", "vx", "vy", "vz", "wx", "wy", "wz")
 ]
 LABELS = ("qp_status", "relaxed")  # the time series' text columns, last; every other column is a number
+PUSH_COLUMNS = ("push_fx", "push_fy", "push_fz")  # the pushes' applied force [N, W]; with pushes only
 
 
 @dataclass
@@ -68,9 +70,10 @@ class Outcome:
     joint_limits: dict[str, Any] = field(default_factory=dict)  # limits.JointLimitMonitor.report()
 
 
-def columns(robot: Robot) -> list[str]:
+def columns(robot: Robot, extra: tuple[str, ...] = ()) -> list[str]:
     """The time series' columns: poses by role, errors by quantity name, wrenches by contact name,
-    the commanded torques, the plant's full state (STATE_BASE, q_<joint>, dq_<joint>)."""
+    the commanded torques, the plant's full state (STATE_BASE, q_<joint>, dq_<joint>), the tick time,
+    then `extra` (the scenario's: `extra_columns`), the labels."""
     cols = ["t", "reference"]
     for f in ("com", *robot.hands):
         cols += [f"ref_{f}_{a}" for a in _AXES] + [f"{f}_{a}" for a in _AXES]
@@ -81,8 +84,17 @@ def columns(robot: Robot) -> list[str]:
     cols += [f"tau_{j}" for j in robot.joint_names]
     cols += STATE_BASE[:7] + [f"q_{j}" for j in robot.joint_names]
     cols += STATE_BASE[7:] + [f"dq_{j}" for j in robot.joint_names]
-    cols += ["tick_us", *LABELS]
+    cols += ["tick_us", *extra, *LABELS]
     return cols
+
+
+def extra_columns(scenario: Scenario) -> tuple[str, ...]:
+    """Columns only some scenarios log, so that the others' time series stay as they were: the
+    pushes' force (PUSH_COLUMNS) with pushes, the CoP excursion when `evaluate` lists it."""
+    return (
+        *(PUSH_COLUMNS if scenario.pushes else ()),
+        *(("cop_excursion",) if "cop_excursion" in scenario.evaluate else ()),
+    )
 
 
 class Sink(Protocol):
@@ -104,7 +116,8 @@ class _Run:
     handed to the sink (all of them without a sink)."""
 
     def __init__(self, scenario: Scenario, variant: str, sink: Sink | None) -> None:
-        self.robot = robot = load_robot(scenario.robot)
+        # a scenario's support contacts join the soles; their hands leave the interaction task
+        self.robot = robot = with_supports(load_robot(scenario.robot), scenario.contacts)
         self.ctrl = Controller(robot, variant, scenario.params)
         self.plant = Plant(robot, scenario.disturbances, scenario.plant)
         qpos, qvel = robot.standing_mj_state()
@@ -115,7 +128,16 @@ class _Run:
         self.n_settle = round(scenario.settle_time / CONTROL_DT)
         self.n_total = self.n_settle + round(scenario.duration / CONTROL_DT)
         self.limits = JointLimitMonitor(robot.joint_names, robot.q_range, CONTROL_DT)
-        self.columns = columns(robot)
+        self.columns = columns(robot, extra_columns(scenario))
+        self.pushes = scenario.pushes
+        self.cop = (
+            (
+                (self.plant.contacts.array("x_min"), self.plant.contacts.array("x_max")),
+                (self.plant.contacts.array("y_min"), self.plant.contacts.array("y_max")),
+            )
+            if "cop_excursion" in scenario.evaluate
+            else None
+        )
         # noise, quantization or delay between plant and controller: the true state is logged apart
         self.sensed = scenario.plant.sensing.active
         self.sink = sink
@@ -167,14 +189,12 @@ class _Run:
         q, v = self.q, self.v  # the true state: what the controller was given, unless sensing is modelled
         if self.sensed:
             q, v = self.robot.state_map.to_pin(self.plant.data.qpos, self.plant.data.qvel)
-        parts += (
-            res.F_bal,
-            self.plant.contact_wrenches(),
-            res.tau,
-            q,
-            v,
-            (round(res.timing["tick"] * 1e6, 1),),
-        )
+        wrenches = self.plant.contact_wrenches()
+        parts += (res.F_bal, wrenches, res.tau, q, v, (round(res.timing["tick"] * 1e6, 1),))
+        if self.pushes:  # the force the plant applies in the period that starts now
+            parts.append(np.sum([p.force_vector(t) for p in self.pushes], axis=0))
+        if self.cop is not None:
+            parts.append((float(cop_excursion(wrenches, *self.cop)),))
         self.block[len(self.labels)] = np.concatenate(parts)
         self.labels.append((res.qp_status, "+".join(res.relaxed)))
         self.rows += 1

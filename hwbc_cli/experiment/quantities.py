@@ -16,6 +16,17 @@ from hwbc_cli.model.spec import ROLES
 QUANTITIES: dict[str, str] = {
     f"{who}_{what}": unit for who in (*ROLES, "com") for what, unit in (("pos_err", "m"), ("rot_err", "rad"))
 }
+# Disturbance quantities (pushes, README "Pushes"): computed only when a scenario's `evaluate` lists
+# them, so the paper scenarios' summaries and time series stay as they were.
+# cop_excursion [1]: per logged row, how close the measured CoP came to its sole's edge (`cop_excursion`);
+# a time series like the errors (the run loop logs it when evaluated), so peak, rms and steady_state apply.
+# com_recovery_time [s]: one number per run (`recovery_time`), in summary.csv's peak column (rms and
+# steady_state empty); inf if the CoM never settles back into RECOVERY_BAND.
+QUANTITIES.update({"cop_excursion": "1", "com_recovery_time": "s"})
+PER_RUN = frozenset({"com_recovery_time"})  # one number per run, not a time series
+NEEDS_PUSH = ("com_recovery_time",)  # measured from the end of the last push
+RECOVERY_BAND = 0.005  # m: the CoM position error counts as recovered within 5 mm
+COP_MIN_FZ = 10.0  # N: a contact pressing less carries nothing; its CoP is noise and left out
 
 
 def position_error(x: np.ndarray, x_d: np.ndarray) -> np.ndarray:
@@ -45,3 +56,48 @@ def rotation_angle(R: np.ndarray, R_d: np.ndarray) -> float:
     E = R_d.T @ R
     sx, sy, sz = E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]
     return math.atan2(0.5 * math.sqrt(sx * sx + sy * sy + sz * sz), 0.5 * (E[0, 0] + E[1, 1] + E[2, 2] - 1.0))
+
+
+def cop_excursion(
+    wrenches: np.ndarray, x: tuple[np.ndarray, np.ndarray], y: tuple[np.ndarray, np.ndarray]
+) -> np.ndarray:
+    """How close each contact's CoP is to its rectangle's edge, the worst contact: 0 at the centre,
+    1 on the edge, > 1 outside (the contact is tipping). NaN where no contact presses COP_MIN_FZ.
+
+    wrenches: (..., 6ψ) measured contact wrenches, (force; moment about the frame origin) in each
+    contact frame (the time series' F_meas_<contact>_*); x, y: the rectangles' (min, max) arrays, (ψ,)
+    each (model/contacts.ContactSet.array). The CoP p of a force f on the plane z = 0 has m = p × f,
+    so p = (−m_y, m_x) / f_z; its normalised distance is the larger of |p − c| / h over x and y (c the
+    centre, h the half-length): the L∞ norm that reaches 1 exactly on the rectangle's boundary."""
+    w = np.asarray(wrenches, dtype=float)
+    w = w.reshape(*w.shape[:-1], -1, 6)
+    fz, mx, my = w[..., 2], w[..., 3], w[..., 4]
+    loaded = fz >= COP_MIN_FZ
+    safe = np.where(loaded, fz, 1.0)
+    (x0, x1), (y0, y1) = (np.asarray(a, dtype=float) for a in x), (np.asarray(a, dtype=float) for a in y)
+    ex = np.abs(-my / safe - 0.5 * (x0 + x1)) / (0.5 * (x1 - x0))
+    ey = np.abs(mx / safe - 0.5 * (y0 + y1)) / (0.5 * (y1 - y0))
+    e = np.where(loaded, np.maximum(ex, ey), -np.inf)
+    worst = e.max(axis=-1)
+    return np.where(np.isfinite(worst), worst, np.nan)
+
+
+def recovery_time(t: np.ndarray, err: np.ndarray, after: float, band: float = RECOVERY_BAND) -> float:
+    """Seconds from `after` (a push's end) until err stays within `band` to the end of the series:
+    0 if it never leaves the band after `after`, inf if it is outside at the last sample (it never
+    settled, or the run ended, e.g. in a fall, before it did); NaN without samples after `after`.
+
+    The answer is the time of the first sample after the last one outside the band (so it is a
+    multiple of the sampling interval, 5 ms in the time series), less `after`."""
+    t, err = np.asarray(t, dtype=float), np.asarray(err, dtype=float)
+    keep = t >= after - 1e-9
+    t, err = t[keep], err[keep]
+    if t.size == 0:
+        return math.nan
+    outside = np.flatnonzero(~(err <= band))  # NaN counts as outside
+    if outside.size == 0:
+        return 0.0
+    last = int(outside[-1])
+    if last == t.size - 1:
+        return math.inf
+    return float(t[last + 1] - after)

@@ -57,7 +57,7 @@ class References:
 
 def primary_signal(scenario: Scenario) -> tuple[str, Callable[[float], float]]:
     """The scalar shown on top of the paper-style figure: the first non-constant reference
-    (projected on its direction/axis), or the total load force."""
+    (projected on its direction/axis), or the total load force, or the pushes' force magnitude."""
     for frame, ref in scenario.references.items():
         for kind, spec, make in (
             ("position", ref.position, position_offset),
@@ -75,4 +75,7 @@ def primary_signal(scenario: Scenario) -> tuple[str, Callable[[float], float]]:
     if scenario.loads:
         loads = scenario.loads
         return "External load force [N]", lambda t: sum(ld.force(t) for ld in loads)
+    if scenario.pushes:
+        pushes = scenario.pushes
+        return "Push force [N]", lambda t: sum(p.magnitude(t) for p in pushes)
     return "Reference", lambda t: 0.0

@@ -10,7 +10,7 @@ has a physical range, given here and in `LIMITS` (why each bound: below)::
     variants: [int_over_com, com_over_int, hro]   # distinct names of params.VARIANTS, default all
     settle_time: 2.0                # 0 <= s <= 3600, default 2.0: standing before t = 0; references captured then
     duration*: 8.0                  # 0 < s <= 3600 after t = 0
-    evaluate*: [hand_r_pos_err]     # distinct names of quantities.QUANTITIES
+    evaluate*: [hand_r_pos_err]     # distinct names of quantities.QUANTITIES; com_recovery_time needs pushes
     steady_state_window: 1.0        # 0 < s <= duration, default 1.0
     references:                     # keys: com or an interaction role of the robot (robot.yaml `frames`)
       <frame>: {position: TRAJ, orientation: TRAJ}  # each default {kind: constant}
@@ -20,6 +20,29 @@ has a physical range, given here and in `LIMITS` (why each bound: below)::
       - {frame*: hand_l, mass*: {hand_payload: 1.0}}  # relative to the robot: k times its robot.yaml
                                                     # hand_payload [kg], 0 < k <= 10 (the product
                                                     # 0 < kg <= 200 too); the kg are what run.json records
+    pushes:                         # constant world-frame forces for a while (plant/disturbances.Push); plant only
+      - {frame*: base, impulse: [30, 0, 0], start*: 0.5, duration*: 0.1}
+                                    # frame: base (the floating base body, at its CoM), or as for loads;
+                                    # exactly one of force [N] (components -2e4 .. 2e4) or impulse [N·s]
+                                    # (-1000 .. 1000; force = impulse / duration, within the force bound);
+                                    # 0 <= start < duration; 0.001 <= duration <= 10 s, whole control
+                                    # periods (1 ms), ending by the end of the run
+    contacts:                       # support contacts (model/supports.py), balancing contacts after the soles
+      hand_r:                       # an interaction role of the robot; it leaves the interaction task, so it
+                                    # takes no moving `references` and no hand_r_* in `evaluate`; at least
+                                    # one role stays interacting
+        point: [0, 0, -0.04]        # the contact point: offset from the role frame's origin at the
+                                    # standing pose, world axes, each -0.3 .. 0.3 m; default [0, 0, 0]
+        mu: 0.4                     # 0 < mu <= 10, default 0.4 (Table II)
+        f_min: 10.0                 # 0 .. 1962 N, default 10: a light touch that keeps the contact closed
+        f_des: 20.0                 # f_min .. 1962 N, default 2 f_min: its normal force in F_bal^d (the
+                                    # soles share the rest of the weight)
+        Q_diag: [1e-3, 1e-3, 1e-3, 1, 1, 1e6]   # its QP weights, 1e-6 .. 1e6 (default: these; m_z heavy)
+        support*:                   # a fixed box in the scene (MuJoCo only), touching only the hand's pad
+          size*: [0.4, 0.5, 0.05]   # full edge lengths, world axes, 0.01 .. 2 m each
+          offset: [0.1, 0, 0]       # centre of its top face minus the contact point at the standing
+                                    # pose, each -2 .. 2 m; default [0, 0, 0] (the point on its top)
+                                    # (controller.contact's f_min and mu, if given, apply to it too)
     controller:                     # overrides of params.ControllerParams (defaults: the robot's, else Table II)
       com_damping_z: damped         # params.COM_DAMPING_Z
       qp_backend: qpoases           # params.QP_BACKENDS
@@ -38,6 +61,7 @@ has a physical range, given here and in `LIMITS` (why each bound: below)::
         subject*: [com_over_int]    # ratio = max(stat of subject) / min(stat of others); variants listed above
         others*: [hro, int_over_com]
         bounds*: [0, 1.0]           # holds if low <= ratio <= high (0 <= low <= high <= 1000)
+                                    # a per-run quantity (com_recovery_time) has only statistic: peak
     plant:                          # plant/params.PlantParams: MuJoCo-only, unknown to the controller; all off by default
       joint_damping: 0.0            # 0 .. 1000 N·m·s/rad on every actuated joint (viscous)
       joint_friction: 0.0           # 0 .. 1000 N·m (Coulomb: MuJoCo frictionloss)
@@ -55,6 +79,8 @@ TRAJ, an offset from the pose captured at t = 0 (trajectories.py turns it into a
 
     {kind: constant}
     {kind: step, time*: 1.0, offset*: [0, 0, 0.05]}             # position [m], each -2 .. 2
+    {kind: step, time*: 1.0, offset*: [0.12, 0, 0], ramp: 4}    # ramp 0 .. 3600 s (default 0, a jump):
+                                                                # linear over [time, time + ramp]
     {kind: step, time*: 1.0, axis*: [1, 0, 0], angle_deg*: 10}  # orientation (world-frame axis), -180 .. 180
     {kind: ramped_sine, direction*: [0, 0, 1], amplitude*: 0.25, frequency*: 0.6,     # position, 0 < m <= 2
      ramp_up*: 5, hold*: 5, ramp_down*: 5, start: 0.5, phase_deg: 0}
@@ -80,6 +106,15 @@ arithmetic stays finite, checked with the extreme values at the boundaries):
   cannot be made to press more than such a weight). A load relative to the robot, {hand_payload: k}:
   0 < k <= 10, a factor (the paper's experiment is k = 1); ten times what a robot's spec says a hand
   carries is no experiment on it.
+- pushes: impulse <= 1000 N·s per component, 200 kg at 5 m/s (more momentum than any push a humanoid
+  survives standing: TORO's limits are tens of N·s, README "Pushes"); force <= 2e4 N per component,
+  the largest impulse over 50 ms. Duration 1 ms .. 10 s: at least one control period, and a push,
+  not a load (a force held longer is a static load: `loads`); whole control periods, because the
+  plant applies forces per period and so delivers exactly force · duration. A push ends within the
+  run, since the recovery is measured after its end.
+- contacts: a contact point within 0.3 m of the hand frame (on the hand, not beside it); a support's
+  edges 0.01 .. 2 m (thinner is no support for MuJoCo's soft contact, larger than a room is no table);
+  f_des >= f_min, which the QP could never go below; mu, f_min and Q_diag as controller.contact.
 - mu <= 10: dry friction is below ~1.5 (rubber on concrete ~1); at 10 the friction limit never binds.
 - gains <= 1e6 (a larger one is a typo); the QP weights Q_diag and soft_weight_base within 1e-6 .. 1e6:
   the QP is scaled by their square roots (Q_diag 5e-324 made TORO fall standing still).
@@ -124,10 +159,11 @@ from hwbc_cli.control.params import (
 )
 from hwbc_cli.control.variants import VARIANTS
 from hwbc_cli.errors import ModelError, ScenarioError
-from hwbc_cli.experiment.quantities import QUANTITIES
+from hwbc_cli.experiment.quantities import NEEDS_PUSH, PER_RUN, QUANTITIES
 from hwbc_cli.model.constants import CONTROL_DT, GRAVITY
-from hwbc_cli.model.spec import MAX_MASS, ROLES, RobotSpec, load_spec, robots_dir
-from hwbc_cli.plant.disturbances import StaticLoad
+from hwbc_cli.model.spec import DEFAULT_MU, MAX_MASS, ROLES, RobotSpec, load_spec, robots_dir
+from hwbc_cli.model.supports import POINT_Q_DIAG, SupportBox, SupportContact
+from hwbc_cli.plant.disturbances import BASE, Disturbance, Push, StaticLoad
 from hwbc_cli.plant.params import ModelMismatch, PlantParams, Sensing, TorqueInterface
 from hwbc_cli.yamlnodes import (
     Limits,
@@ -149,6 +185,9 @@ MAX_FREQUENCY = 50.0  # Hz
 # MAX_MASS (model/spec.py, 200 kg): a load; MAX_MASS · g bounds f_min
 MAX_PAYLOAD_FACTOR = 10.0  # a load relative to the robot: k times its robot.yaml hand_payload
 MAX_FORCE = MAX_MASS * GRAVITY  # N
+MAX_PUSH_IMPULSE = 1000.0  # N·s per component: 200 kg at 5 m/s
+MAX_PUSH_FORCE = 2.0e4  # N per component: MAX_PUSH_IMPULSE over 50 ms
+MAX_PUSH_DURATION = 10.0  # s
 MAX_GAIN = 1.0e6  # a gain or QP weight above this is a typo, not an experiment
 MIN_WEIGHT = 1.0e-6  # the smallest QP weight (Q_diag, soft_weight_base)
 MAX_JOINT_TORQUE = 1000.0  # N·m: joint friction, torque noise
@@ -205,6 +244,34 @@ LIMITS: dict[str, Limits] = {
         why="a factor of the robot's hand_payload (the paper's load is 1); ten times it is no experiment",
     ),
     "loads.onset": Limits(0.0, MAX_DURATION, unit="s", why=_BEFORE_END),
+    "pushes.force": Limits(
+        -MAX_PUSH_FORCE, MAX_PUSH_FORCE, unit="N", why="per component: the largest impulse over 50 ms"
+    ),
+    "pushes.impulse": Limits(
+        -MAX_PUSH_IMPULSE,
+        MAX_PUSH_IMPULSE,
+        unit="N·s",
+        why="per component: 200 kg at 5 m/s, more than any push a standing humanoid survives",
+    ),
+    "pushes.start": Limits(0.0, MAX_DURATION, unit="s", why=_BEFORE_END),
+    "pushes.duration": Limits(
+        CONTROL_DT,
+        MAX_PUSH_DURATION,
+        unit="s",
+        why="at least one control period; a force held longer is a static load (loads)",
+    ),
+    "ramp": Limits(0.0, MAX_DURATION, unit="s", why=_HOUR),
+    "contacts.point": Limits(-0.3, 0.3, unit="m", why="a point on the hand, not beside it"),
+    "contacts.mu": Limits(0.0, 10.0, strict=True, why="dry friction is below ~1.5; at 10 it never binds"),
+    "contacts.f_min": Limits(
+        0.0, MAX_FORCE, unit="N", why=f"the weight of {MAX_MASS:g} kg; no contact of a humanoid presses more"
+    ),
+    "contacts.f_des": Limits(0.0, MAX_FORCE, unit="N", why=f"and >= f_min; the weight of {MAX_MASS:g} kg"),
+    "contacts.Q_diag": Limits(MIN_WEIGHT, MAX_GAIN, why=_WEIGHT),
+    "contacts.support.size": Limits(
+        0.01, MAX_REACH, unit="m", why="thinner is no support for a soft contact; larger is no table"
+    ),
+    "contacts.support.offset": Limits(-MAX_REACH, MAX_REACH, unit="m", why=_REACH),
     "controller.soft_weight_base": Limits(
         MIN_WEIGHT, MAX_GAIN, why="the soft weights are base, base·1e2, base·1e4; " + _WEIGHT
     ),
@@ -251,6 +318,7 @@ LIMITS: dict[str, Limits] = {
     "bounds": Limits(0.0, MAX_RATIO, why="a ratio of two statistics; wider says nothing a run can test"),
 }
 DEFAULT_SETTLE_TIME = 2.0
+DEFAULT_CONTACT_F_MIN = 10.0  # N: a light touch keeps a support contact closed (the soles': 50)
 DEFAULT_STEADY_STATE_WINDOW = 1.0
 TRAJECTORY_KINDS = ("constant", "step", "ramped_sine")
 STATISTICS = ("peak", "rms", "steady_state")
@@ -267,6 +335,8 @@ _TOP_KEYS = (
     "steady_state_window",
     "references",
     "loads",
+    "pushes",
+    "contacts",
     "controller",
     "plant",
     "claims",
@@ -277,8 +347,8 @@ _SINE_TIMING = ("frequency", "ramp_up", "hold", "ramp_down")
 _TRAJ_KEYS = {
     ("constant", False): ((), ()),
     ("constant", True): ((), ()),
-    ("step", False): (("time", "offset"), ()),
-    ("step", True): (("time", "axis", "angle_deg"), ()),
+    ("step", False): (("time", "offset"), ("ramp",)),
+    ("step", True): (("time", "axis", "angle_deg"), ("ramp",)),
     ("ramped_sine", False): (("direction", "amplitude", *_SINE_TIMING), ("start", "phase_deg")),
     ("ramped_sine", True): (("axis", "amplitude_deg", *_SINE_TIMING), ("start", "phase_deg")),
 }
@@ -307,6 +377,7 @@ class TrajectorySpec:
     ramp_down: float | None = None  # [s]
     start: float | None = None  # sine: start of the ramp-up [s]
     phase_deg: float | None = None
+    ramp: float | None = None  # step: spread linearly over [time, time + ramp] [s]; None: a jump
 
     def to_dict(self) -> dict[str, Any]:
         return {k: _plain(v) for k, v in asdict(self).items() if v is not None}
@@ -368,11 +439,18 @@ class Scenario:
     overrides: tuple[
         str, ...
     ] = ()  # the `--set PATH=VALUE` applied to the file, in order (run.json records them)
+    pushes: tuple[Push, ...] = ()
+    contacts: tuple[SupportContact, ...] = ()  # support contacts after the robot's soles (model/supports.py)
 
     @property
-    def disturbances(self) -> tuple[StaticLoad, ...]:
+    def disturbances(self) -> tuple[Disturbance, ...]:
         """Everything the plant applies and the controller does not know (plant/disturbances.py)."""
-        return self.loads
+        return (*self.loads, *self.pushes)
+
+    @property
+    def push_end(self) -> float | None:
+        """When the last push ends [s] (the recovery time counts from here); None without pushes."""
+        return max((p.end for p in self.pushes), default=None)
 
     def to_dict(self) -> dict[str, Any]:
         """The fully resolved scenario; yaml.safe_dump of it is a valid scenario file (path not included)."""
@@ -394,7 +472,17 @@ class Scenario:
             "controller": _plain(asdict(self.params)),
             "plant": _plain(asdict(self.plant)),
             "claims": [c.to_dict() for c in self.claims],
+            # only when there are pushes: the resolved scenarios (and hashes) from before pushes stay
+            **({"pushes": [_push_dict(p) for p in self.pushes]} if self.pushes else {}),
+            # likewise only when there are support contacts
+            **({"contacts": {c.role: c.to_dict() for c in self.contacts}} if self.contacts else {}),
         }
+
+
+def _push_dict(p: Push) -> dict[str, Any]:
+    """A push as the file gave it: its impulse if it was given one, else its force."""
+    given = {"impulse": list(p.impulse)} if p.impulse is not None else {"force": list(p.force)}
+    return {"frame": p.target, **given, "start": p.start, "duration": p.duration}
 
 
 Overrides = Sequence[str] | Mapping[str, Any]
@@ -559,6 +647,13 @@ class _Reader(NodeReader):
             top, "settle_time", DEFAULT_SETTLE_TIME, self.num, "settle_time", "settle_time"
         )
         loads = self.opt(top, "loads", (), self.loads, spec, duration)
+        pushes = self.opt(top, "pushes", (), self.pushes, spec, duration)
+        contacts = self.opt(top, "contacts", (), self.contacts, spec)
+        if contacts:
+            self.contact_roles(top, contacts, refs, evaluate)
+        for q in NEEDS_PUSH:
+            if q in evaluate and not pushes and "pushes" not in top:
+                self.note(top["evaluate"], "evaluate", f"{q} is measured after a push: add pushes")
         params = self.attempt(ControllerParams(), self.controller, top.get("controller"), spec)
         plant = self.opt(top, "plant", PlantParams(), self.plant, spec)
         claims = self.opt(top, "claims", (), self.claims, known)
@@ -581,6 +676,8 @@ class _Reader(NodeReader):
             plant=plant,
             robot_digest=spec.digest,
             claims=claims,
+            pushes=pushes,
+            contacts=contacts,
         )
 
     def scenario_name(self, node: Node) -> str:
@@ -709,6 +806,124 @@ class _Reader(NodeReader):
             )  # fmt: skip
         return mass
 
+    def pushes(self, node: Node, spec: RobotSpec | None, duration: float | None) -> tuple[Push, ...]:
+        out = []
+        for i, item in enumerate(
+            self.sequence(node, "pushes", "{frame, force | impulse, start, duration} mappings")
+        ):
+            push = self.attempt(None, self.push, item, join("pushes", i), spec, duration)
+            if push is not None:
+                out.append(push)
+        return tuple(out)
+
+    def push(self, node: Node, path: str, spec: RobotSpec | None, duration: float | None) -> Push | None:
+        entry = self.mapping(
+            node, path, ("frame", "force", "impulse", "start", "duration"), ("frame", "start", "duration")
+        )
+        noted = len(self.problems)
+        if ("force" in entry) == ("impulse" in entry):
+            self.note(node, path, "give exactly one of force [N] or impulse [N·s]")
+        target = self.opt(entry, "frame", None, self.load_target, join(path, "frame"), spec, (BASE,))
+        start = self.opt(entry, "start", 0.0, self.num, join(path, "start"), "pushes.start")
+        if "start" in entry:
+            self.attempt(None, self.before_end, entry["start"], join(path, "start"), start, duration)
+        length = self.opt(entry, "duration", 0.0, self.push_duration, join(path, "duration"))
+        if len(self.problems) == noted and duration is not None and start + length > duration + 1e-9:
+            self.note(
+                entry["start"], join(path, "start"),
+                f"the push ends at {start + length:g} s, after the run ({duration:g} s); the recovery "
+                "is measured after its end",
+            )  # fmt: skip
+        impulse = None
+        if "impulse" in entry:
+            pi = join(path, "impulse")
+            impulse = self.opt(entry, "impulse", None, self.vector, pi, 3, limits=LIMITS["pushes.impulse"])
+            force = None if impulse is None or not length else tuple(j / length for j in impulse)
+            lim = LIMITS["pushes.force"]
+            if force is not None and lim.high is not None and max(map(abs, force)) > lim.high:
+                self.note(
+                    entry["impulse"], pi,
+                    f"impulse / duration = {max(map(abs, force)):g} N exceeds the force bound "
+                    f"({lim.describe('force')}); a longer duration spreads it",
+                )  # fmt: skip
+        else:
+            pf = join(path, "force")
+            force = self.opt(entry, "force", None, self.vector, pf, 3, limits=LIMITS["pushes.force"])
+        if len(self.problems) > noted or target is None or force is None:
+            return None
+        return Push(target, force, start, length, impulse)  # type: ignore[arg-type]
+
+    def push_duration(self, node: Node, path: str) -> float:
+        """Whole control periods: the plant applies a push per period (plant/disturbances.Push)."""
+        value = self.num(node, path, "pushes.duration")
+        periods = value / CONTROL_DT
+        if abs(periods - round(periods)) > 1e-6:
+            self.fail(
+                node, path,
+                f"{value:g} s is not a whole number of control periods ({CONTROL_DT * 1e3:g} ms); "
+                "the plant applies a push per period",
+            )  # fmt: skip
+        return value
+
+    def contacts(self, node: Node, spec: RobotSpec | None) -> tuple[SupportContact, ...]:
+        roles = tuple(spec.frames) if spec is not None else ROLES
+        out = []
+        for role, v in self.mapping(node, "contacts", roles, what="role").items():
+            c = self.attempt(None, self.support_contact, v, join("contacts", role), role)
+            if c is not None:
+                out.append(c)
+        if out and len(out) == len(roles):
+            self.fail(
+                node, "contacts", f"every role ({', '.join(roles)}) is a contact; one must stay interacting"
+            )
+        return tuple(out)
+
+    def support_contact(self, node: Node, path: str, role: str) -> SupportContact | None:
+        e = self.mapping(node, path, ("point", "mu", "f_min", "f_des", "Q_diag", "support"), ("support",))
+        noted = len(self.problems)
+
+        def vec(entry: dict[str, Node], at: str, key: str, n: int, default: Any) -> Any:
+            lim = LIMITS[f"contacts.support.{key}" if key in ("size", "offset") else f"contacts.{key}"]
+            return self.opt(entry, key, default, self.vector, join(at, key), n, limits=lim)
+
+        point = vec(e, path, "point", 3, (0.0, 0.0, 0.0))
+        mu = self.opt(e, "mu", DEFAULT_MU, self.num, join(path, "mu"), "contacts.mu")
+        f_min = self.opt(e, "f_min", DEFAULT_CONTACT_F_MIN, self.num, join(path, "f_min"), "contacts.f_min")
+        f_des = self.opt(e, "f_des", 2.0 * f_min, self.num, join(path, "f_des"), "contacts.f_des")
+        if "f_des" in e and len(self.problems) == noted and f_des < f_min:
+            self.note(e["f_des"], join(path, "f_des"), f"{f_des:g} N is below f_min {f_min:g} N")
+        q_diag = vec(e, path, "Q_diag", 6, POINT_Q_DIAG)
+        box = None
+        if "support" in e:
+            ps = join(path, "support")
+            sup = self.attempt({}, self.mapping, e["support"], ps, ("size", "offset"), ("size",))
+            size = vec(sup, ps, "size", 3, None)
+            offset = vec(sup, ps, "offset", 3, (0.0, 0.0, 0.0))
+            box = SupportBox(size, offset) if size is not None else None
+        if box is None or len(self.problems) > noted:
+            return None
+        return SupportContact(role, point, mu, f_min, f_des, box, q_diag)
+
+    def contact_roles(
+        self, top: dict[str, Node], contacts: tuple[SupportContact, ...], refs: dict[str, Reference],
+        evaluate: tuple[str, ...],
+    ) -> None:  # fmt: skip
+        """A contact role leaves the interaction task: no moving reference, no evaluated error."""
+        for c in contacts:
+            ref = refs.get(c.role, Reference())
+            if (ref.position.kind, ref.orientation.kind) != ("constant", "constant"):
+                self.note(
+                    top["references"], join("references", c.role),
+                    f"{c.role} is a support contact (contacts.{c.role}): the support holds it, it takes "
+                    "no reference trajectory",
+                )  # fmt: skip
+            for q in evaluate:
+                if q.startswith(f"{c.role}_"):
+                    self.note(
+                        top["evaluate"], "evaluate",
+                        f"{q}: {c.role} is a support contact (contacts.{c.role}), not an interaction task",
+                    )  # fmt: skip
+
     def claims(self, node: Node, evaluate: tuple[str, ...]) -> tuple[Claim, ...]:
         """A claim may name variants the file does not run (then `hwbc compare` says `not run`)."""
         out = []
@@ -736,6 +951,11 @@ class _Reader(NodeReader):
             low=low,
             high=high,
         )
+        if len(self.problems) == noted and claim.quantity in PER_RUN and claim.statistic != "peak":
+            self.note(
+                e["statistic"], join(p, "statistic"),
+                f"{claim.quantity} is one number per run (summary.csv's peak column): use statistic: peak",
+            )  # fmt: skip
         return claim if len(self.problems) == noted else None
 
     def plant(self, node: Node, spec: RobotSpec | None) -> PlantParams:
@@ -806,12 +1026,12 @@ class _Reader(NodeReader):
                 out[name] = factor
         return out
 
-    def load_target(self, node: Node, path: str, spec: RobotSpec | None) -> str:
-        """A role or contact name of the robot, or a site or body of its robot file."""
+    def load_target(self, node: Node, path: str, spec: RobotSpec | None, extra: tuple[str, ...] = ()) -> str:
+        """A role or contact name of the robot, or a site or body of its robot file (or one of `extra`)."""
         target = self.string(node, path)
-        if spec is None:  # the robot is bad (noted)
+        if spec is None or target in extra:  # the robot is bad (noted), or a name the caller knows
             return target
-        named = (*spec.frames, *spec.contacts.names)
+        named = (*spec.frames, *spec.contacts.names, *extra)
         names = self.mjcf_names(node, path, spec)
         if target not in named and target not in names["site"] + names["body"]:
             self.fail(

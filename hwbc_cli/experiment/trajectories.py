@@ -9,7 +9,8 @@ Kinds (fields of scenario.TrajectorySpec):
 
 - constant: zero.
 - step: zero before `time`, the full offset from `time` on (position: `offset`;
-  orientation: `axis`·`angle_deg`).
+  orientation: `axis`·`angle_deg`); with `ramp` > 0 it rises linearly over [time, time + ramp]
+  instead of jumping (a CoM shift the robot can follow quasi-statically).
 - ramped_sine: d · a(t) · sin(2π f (t − start) + phase), d = `direction` (position) or `axis` (orientation),
   where the envelope a(t) rises linearly from 0 to the amplitude over `ramp_up`, holds it for `hold`, falls
   linearly to 0 over `ramp_down`, and is 0 before `start` and after the end.
@@ -50,8 +51,10 @@ def envelope(spec: TrajectorySpec, amplitude: float, t: float) -> float:
     return float(amplitude * (1.0 - (tau - up - hold) / down))
 
 
-def _step(vector: Sequence[float], time: float) -> Offset:
+def _step(vector: Sequence[float], time: float, ramp: float | None = None) -> Offset:
     v = np.array(vector, dtype=float)
+    if ramp:  # None or 0: the jump (the paper's steps)
+        return lambda t: v * min(1.0, (t - time) / ramp) if t >= time else np.zeros(3)
     return lambda t: v.copy() if t >= time else np.zeros(3)
 
 
@@ -76,7 +79,7 @@ def position_offset(spec: TrajectorySpec) -> Offset:
     """t ↦ offset (3,) [m] from the captured initial position."""
     if spec.kind == "step":
         time, offset = _req(spec, "position", "time", "offset")
-        return _step(offset, time)
+        return _step(offset, time, spec.ramp)
     if spec.kind == "ramped_sine":
         direction, amplitude = _req(spec, "position", "direction", "amplitude")
         return _ramped_sine(spec, direction, amplitude)
@@ -87,7 +90,7 @@ def rotation_offset(spec: TrajectorySpec) -> Offset:
     """t ↦ rotation vector (3,) = axis · angle [rad], world frame."""
     if spec.kind == "step":
         time, axis, angle_deg = _req(spec, "orientation", "time", "axis", "angle_deg")
-        return _step([a * math.radians(angle_deg) for a in axis], time)
+        return _step([a * math.radians(angle_deg) for a in axis], time, spec.ramp)
     if spec.kind == "ramped_sine":
         axis, amplitude_deg = _req(spec, "orientation", "axis", "amplitude_deg")
         return _ramped_sine(spec, axis, math.radians(amplitude_deg))

@@ -1,10 +1,17 @@
 """Contacts: named surfaces through which the environment can carry the robot (DESIGN.md §8).
 
-A Contact is a frame of the robot (a sole, later a hand on a support) with a rectangular surface in
+A Contact is a frame of the robot (a sole, or a hand on a support) with a rectangular surface in
 that frame's x-y plane, a friction coefficient and a minimum normal force. A ContactSet is the
 ordered collection the wrench QP distributes F_bal over (ψ = len(set)); the robot file gives the
-default set (model/spec.py). Everything that used to mean "the feet" iterates a ContactSet: the QP
-rows, F_bal^d, the measured-wrench columns and the fall check.
+default set (model/spec.py), a scenario may add support contacts (model/supports.py: a hand on a
+table). Everything that used to mean "the feet" iterates a ContactSet: the QP rows, F_bal^d, the
+measured-wrench columns and the fall check.
+
+A point contact (a hand on a support: force only) is a contact with a zero rectangle, x = y = (0, 0):
+the CoP rows (eq. 15) then pin m_x = m_y = 0 exactly. The QP has no row for the torsion m_z (a sole's
+is free); a point contact's `Q_diag` weighs its m_z heavily instead, so the QP leaves it at ~0.
+A contact that is not on the floor (`floor=False`: a support's) is not part of the fall check: a hand
+that lifts off its support is no fall.
 """
 
 from __future__ import annotations
@@ -23,6 +30,14 @@ class Contact:
     y: tuple[float, float]  # y_min, y_max [m]
     mu: float  # friction coefficient of the pyramid / cone (eq. 14)
     f_min: float  # minimum normal force [N] (eq. 13)
+    floor: bool = True  # on the floor: the fall check calls it lifted above z = contact_lift a fall
+    f_des: float | None = None  # normal force of F_bal^d [N]; None: an equal share of the rest of m g
+    Q_diag: tuple[float, ...] | None = None  # its 6 QP weights; None: the controller's (Table II's)
+
+    @property
+    def point(self) -> bool:
+        """Force only: a zero CoP rectangle."""
+        return self.x == (0.0, 0.0) and self.y == (0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -58,6 +73,29 @@ class ContactSet:
     def qp_constants(self) -> dict[str, np.ndarray]:
         """The per-contact fields of the wrench QP (WrenchProblem's mu, f_min, x_min … y_max)."""
         return {f: self.array(f) for f in ("mu", "f_min", "x_min", "x_max", "y_min", "y_max")}
+
+    def desired_wrenches(self, weight: float) -> np.ndarray:
+        """F_bal^d (6ψ,): the normal forces, CoP at each contact's origin. A contact with f_des gets it;
+        the others share the rest of the weight equally (all of it, the paper's default, if none has
+        one: weight / ψ each, computed exactly so)."""
+        psi = len(self.contacts)
+        given = [c.f_des for c in self.contacts if c.f_des is not None]
+        if not given:
+            return np.tile([0.0, 0.0, weight / psi, 0.0, 0.0, 0.0], psi)
+        share = (weight - sum(given)) / max(1, psi - len(given))
+        out = np.zeros(6 * psi)
+        out[2::6] = [share if c.f_des is None else c.f_des for c in self.contacts]
+        return out
+
+    def q_diag(self, default: tuple[float, ...]) -> np.ndarray:
+        """The QP weights (6ψ,): each contact's own Q_diag, else `default`."""
+        return np.concatenate([np.array(c.Q_diag or default, dtype=float) for c in self.contacts])
+
+    @property
+    def on_floor(self) -> ContactSet | None:
+        """The contacts on the floor (what the fall check watches), or None if there is none."""
+        floor = tuple(c for c in self.contacts if c.floor)
+        return ContactSet(floor) if floor else None
 
     def with_overrides(self, mu: float | None = None, f_min: float | None = None) -> ContactSet:
         """The same contacts with mu and/or f_min replaced on every one (a scenario's override)."""

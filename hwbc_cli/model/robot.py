@@ -89,7 +89,7 @@ def load_robot(name: str, root: Path | None = None) -> Robot:
         contacts=spec.contacts,
         hands=tuple(spec.frames),
         frame_ids=frame_ids,
-        frame_support=_support(model, list(frame_ids.values())),
+        frame_support=frame_support(model, list(frame_ids.values())),
         site_ids=site_ids,
         tau_max=_torque_limits(spec, state_map.joint_names),
         q_range=q_range,
@@ -233,7 +233,7 @@ def _standing(
     return q
 
 
-def _support(model: pin.Model, frame_ids: list[int]) -> np.ndarray:
+def frame_support(model: pin.Model, frame_ids: list[int]) -> np.ndarray:
     """Per frame, the entries of v of the joints between the root and the frame (its Jacobian is
     zero in every other column)."""
     out = np.zeros((len(frame_ids), model.nv), dtype=bool)

@@ -36,8 +36,8 @@ class Plant:
         fall_limits: FallLimits | None = None,
     ) -> None:
         """disturbances: on the plant only (plant/disturbances.py). plant: joint friction of the
-        simulated robot. contacts: whose wrenches are measured and which must stay on the floor
-        (default: the robot's contact set)."""
+        simulated robot. contacts: whose wrenches are measured, and of those the ones on the floor
+        (Contact.floor) must stay there (default: the robot's contact set)."""
         self.robot = robot
         self.model = copy.deepcopy(robot.mj_model)  # plant-only changes stay out of the robot
         plant = plant or PlantParams()
@@ -63,11 +63,9 @@ class Plant:
         self._cartesian_equality = bool(np.isin(self.model.eq_type, cartesian).any())
         self._geom_body = self.model.geom_bodyid.tolist()
         self._c6 = np.zeros(6)  # mj_contactForce's output
-        self.falls = FallCheck(
-            fall_limits or FallLimits(),
-            robot.state_map.free_qpos,
-            list(zip(self.contacts.names, sites, strict=True)),
-        )
+        # only the contacts on the floor must stay there: a hand lifting off its support is no fall
+        floor = [(c.name, s) for c, s in zip(self.contacts, sites, strict=True) if c.floor]
+        self.falls = FallCheck(fall_limits or FallLimits(), robot.state_map.free_qpos, floor)
         self._torque = TorqueChannel(plant.torque, len(dofs), control_dt)
         self._sensor = Sensor(plant.sensing, robot.state_map)
         self._t0 = 0.0

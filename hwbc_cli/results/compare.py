@@ -28,7 +28,7 @@ import pandas as pd
 
 from hwbc_cli.control.variants import VARIANTS
 from hwbc_cli.errors import HwbcError
-from hwbc_cli.experiment.quantities import QUANTITIES
+from hwbc_cli.experiment.quantities import PER_RUN, QUANTITIES
 from hwbc_cli.experiment.scenario import Claim
 from hwbc_cli.results.claims import Verdict, evaluate_all
 from hwbc_cli.results.metrics import RUN_COLUMNS, SUMMARY_COLUMNS
@@ -351,6 +351,9 @@ def _check_row(rec: dict[str, str], scenario: str) -> tuple[dict[str, float], li
         raw, x = rec[col], _number(rec[col])
         if x is None:
             wrong.append(f"{col} {_show(raw)} is not a number")
+        elif q in PER_RUN and (col != "peak" or x == math.inf):  # one number (peak), inf if never reached
+            if col != "peak" and not math.isnan(x):
+                wrong.append(f"{col} of {q} is {x:g}, but {q} is one number per run (peak; {col} empty)")
         elif math.isnan(x):
             if status == "ok":  # a run that ended ok has samples after t = 0, so every statistic
                 wrong.append(f"{col} is {'empty' if not raw.strip() else 'NaN'}, but the run ended ok")

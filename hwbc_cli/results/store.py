@@ -143,7 +143,9 @@ class ResultsStore:
         for variant, info in included.items():
             df = read_timeseries(folder / variant / "timeseries.csv")
             series[variant] = (df, info)
-            stats = summarize(df, scenario.name, variant, scenario.evaluate, scenario.steady_state_window)
+            stats = summarize(
+                df, scenario.name, variant, scenario.evaluate, scenario.steady_state_window, scenario.push_end
+            )
             stats["status"] = info["status"]
             stats["joint_limits"] = "+".join(info.get("joint_limits", {}).get("touched", {}))
             frames.append(stats)

@@ -46,7 +46,9 @@ def test_validate_json_ok_and_problems():
     out = json.loads(p.stdout)
     assert out["ok"] is True and out["problems"] == []
     names = [s["name"] for s in out["scenarios"]]
-    assert names == sorted(["com_rotation", "com_step", "hand_loads", "hand_step", "hand_trajectory"])
+    assert names == sorted(
+        ["com_rotation", "com_step", "hand_loads", "hand_step", "hand_trajectory", "push_recovery"]
+    )
     first = out["scenarios"][0]
     assert set(first) == {"file", "ok", "name", "robot", "variants", "duration", "overrides", "scenario_hash"}
     assert first["scenario_hash"] == scenario_hash(load_scenario(first["file"]))

@@ -24,7 +24,8 @@ SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 def test_every_paper_scenario_stands_without_joint_damping_or_friction(tmp_path):
     plant = PlantParams()  # every option off: the plant is the controller's model
     assert plant.joint_damping == 0.0 and plant.joint_friction == 0.0
-    scenarios = [replace(s, plant=plant) for s in load_scenarios([SCENARIOS], robots_dir())]
+    paper = [s for s in load_scenarios([SCENARIOS], robots_dir()) if s.paper.startswith("Fig.")]
+    scenarios = [replace(s, plant=plant) for s in paper]
     assert len(scenarios) == 5
     records = run_batch([(s, v) for s in scenarios for v in s.variants], tmp_path, executor=2)
     assert len(records) == sum(len(s.variants) for s in scenarios)

@@ -19,7 +19,8 @@ from hwbc_cli.control.variants import VARIANTS
 from hwbc_cli.errors import ScenarioError
 from hwbc_cli.experiment.scenario import Load, TrajectorySpec, load_scenario, load_scenarios
 
-SHIPPED = ("com_step", "com_rotation", "hand_step", "hand_trajectory", "hand_loads")
+SHIPPED = ("com_step", "com_rotation", "hand_step", "hand_trajectory", "hand_loads")  # the paper's
+BEYOND_PAPER = ("push_recovery",)  # scenarios/ files the paper has no figure for
 # A minimal robot file: the spec's required keys and an MJCF with the sites and bodies it names.
 SPEC = (
     "robot_file: r.xml\nscene_file: r.xml\nframes: {hand_r: hand_r, hand_l: hand_l}\n"
@@ -322,10 +323,10 @@ def test_directory_loads_sorted_and_rejects_empty_or_duplicate(tmp_path, robots)
 
 def test_shipped_scenarios_load(tmp_path, robots):
     scenarios = load_scenarios([ROOT / "scenarios"], robots)
-    assert sorted(s.name for s in scenarios) == sorted(SHIPPED)
+    assert sorted(s.name for s in scenarios) == sorted(SHIPPED + BEYOND_PAPER)
     for s in scenarios:
         assert s.path.stem == s.name and s.robot == "toro" and s.variants == VARIANTS
-        assert s.settle_time == 2.0 and s.paper.startswith("Fig.")
+        assert s.name not in SHIPPED or (s.settle_time == 2.0 and s.paper.startswith("Fig."))
     by_name = {s.name: s for s in scenarios}
     assert by_name["com_step"].references["com"].position.offset == (0.0, 0.0, 0.05)
     assert by_name["hand_trajectory"].references["hand_l"].position.phase_deg == 180.0
@@ -335,7 +336,7 @@ def test_shipped_scenarios_load(tmp_path, robots):
 def test_shipped_scenarios_load_against_the_real_robots():
     if not (ROOT / "robots" / "toro" / "robot.yaml").is_file():
         pytest.skip("robots/toro/robot.yaml does not exist yet")
-    assert len(load_scenarios([ROOT / "scenarios"], ROOT / "robots")) == len(SHIPPED)
+    assert len(load_scenarios([ROOT / "scenarios"], ROOT / "robots")) == len(SHIPPED + BEYOND_PAPER)
 
 
 # -- fuzz ----------------------------------------------------------------------------------------------------

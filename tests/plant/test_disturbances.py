@@ -9,12 +9,12 @@ import pytest
 from hwbc_cli.control.controller import Controller
 from hwbc_cli.errors import SimulationError
 from hwbc_cli.model.constants import GRAVITY
-from hwbc_cli.plant.disturbances import REGISTRY, StaticLoad
+from hwbc_cli.plant.disturbances import REGISTRY, Push, StaticLoad
 from hwbc_cli.plant.plant import Plant
 
 
 def test_the_registry_knows_the_static_load():
-    assert REGISTRY == {"static_load": StaticLoad}
+    assert REGISTRY == {"static_load": StaticLoad, "push": Push}
 
 
 @pytest.mark.parametrize("target", ["hand_r", "sole_l", "hand_l", "pelvis", "thigh_r"])

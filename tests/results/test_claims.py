@@ -9,7 +9,7 @@ a claim the simulation does not show is asserted as the simulation shows it, wit
 from __future__ import annotations
 
 import pytest
-from claim_runs import ROOT, assert_reproduces, run_folder, value
+from claim_runs import PAPER_FILES, ROOT, assert_reproduces, run_folder, value
 
 pytestmark = pytest.mark.slow
 
@@ -18,7 +18,7 @@ VARIANTS = ("int_over_com", "com_over_int", "hro")
 
 @pytest.fixture(scope="module")
 def paper(tmp_path_factory):
-    records, summary = run_folder(ROOT / "scenarios", tmp_path_factory.mktemp("paper"))
+    records, summary = run_folder(PAPER_FILES, tmp_path_factory.mktemp("paper"))
     return records, summary
 
 

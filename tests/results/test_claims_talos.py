@@ -9,7 +9,7 @@ asserted as not holding, with the reason (README, "TORO and Talos").
 from __future__ import annotations
 
 import pytest
-from claim_runs import ROOT, assert_reproduces, run_folder
+from claim_runs import PAPER_FILES, ROOT, assert_reproduces, run_folder
 
 from hwbc_cli.results.compare import compare
 
@@ -41,7 +41,7 @@ EXPECTED = {
 @pytest.fixture(scope="module")
 def talos(tmp_path_factory):
     out = tmp_path_factory.mktemp("talos")
-    records, summary = run_folder(ROOT / "scenarios", out, robot="talos")
+    records, summary = run_folder(PAPER_FILES, out, robot="talos")
     _, _, verdicts = compare(out)
     return records, summary, verdicts
 

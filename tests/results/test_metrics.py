@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from hwbc_cli.experiment.quantities import QUANTITIES, position_error, rotation_error
+from hwbc_cli.experiment.quantities import PER_RUN, QUANTITIES, position_error, rotation_error
 from hwbc_cli.results.metrics import SUMMARY_COLUMNS, summarize
 
 TOL = 1e-12
@@ -86,9 +86,10 @@ def test_steady_state_of_decaying_exponential_is_mean_over_last_window():
 
 def test_summary_has_one_row_per_quantity_and_rejects_unknown():
     t = np.arange(0.0, 1.0, DT)
-    df = series(t, **{q: np.full_like(t, i + 1.0) for i, q in enumerate(QUANTITIES)})
-    out = summarize(df, "s", "v", list(QUANTITIES), 0.5)
-    assert list(out.quantity) == list(QUANTITIES) and list(out.peak) == [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]
+    curves = [q for q in QUANTITIES if q not in PER_RUN]  # per-run ones: test_push_metrics.py
+    df = series(t, **{q: np.full_like(t, i + 1.0) for i, q in enumerate(curves)})
+    out = summarize(df, "s", "v", curves, 0.5)
+    assert list(out.quantity) == curves and list(out.peak) == [float(i + 1) for i in range(len(curves))]
     with pytest.raises(ValueError, match="unknown quantity"):
         summarize(df, "s", "v", ["hand_pos_err"], 0.5)
     with pytest.raises(ValueError, match="no column"):
