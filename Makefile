@@ -59,6 +59,17 @@ previews: $(STAMP)  ## the README's animated previews (results/*/preview.gif) fr
 	for s in com_rotation hand_trajectory; do \
 	  $(VENV)/bin/hwbc render results/$$s --out results/$$s/preview.gif --size 320x240 --fps 10 --speed 2 --no-contacts || exit 1; done
 
+# The shipped sweeps (sweeps/*.yaml) into results/sweeps/<name>/ (parquet, report.md, figures); a few
+# minutes each on 2 cores. Finished points are kept: delete a folder to redo it (a new code revision
+# gives every point a new id anyway).
+SWEEP_WORKERS ?= 2
+sweeps: $(STAMP)  ## the robustness sweeps of the paper's claims (results/sweeps/, README "How robust ...")
+	@for f in sweeps/*.yaml; do \
+	  n=$$(basename $$f .yaml); \
+	  echo "== $$n"; \
+	  $(VENV)/bin/hwbc sweep $$f --out results/sweeps/$$n --workers $(SWEEP_WORKERS) --quiet || exit $$?; \
+	done
+
 bench: $(STAMP)  ## controller tick and closed-loop benchmarks
 	$(VENV)/bin/hwbc bench
 

@@ -513,6 +513,8 @@ def compare(
     _logging(debug)
     paths = folders or [Path("results")]
     fmt = format or ("json" if json_out else "table")
+    if len(paths) == 1 and (paths[0] / "sweep.json").is_file():  # a sweep folder (hwbc sweep): its report
+        return _sweep_report(paths[0], fmt, check, debug)
     wrong = []
     if len(paths) > 2:
         wrong.append(f"compare takes one results folder or two (OLD NEW), not {len(paths)}")
@@ -596,6 +598,130 @@ def compare(
         raise typer.Exit(code=1)
     if check and not res.verdicts:
         _say("error", f"{res.folder}: no claim to check (the scenarios state none)")
+        raise typer.Exit(code=1)
+
+
+# --- hwbc sweep (issue 18): many variations of a scenario on dask; the work is in hwbc_cli/sweep/ ---
+
+
+@app.command()
+def sweep(
+    sweep_file: Annotated[
+        Path, typer.Argument(help="a sweep file (sweeps/*.yaml; schema: hwbc_cli/sweep/spec.py)")
+    ],
+    out_arg: Annotated[
+        str | None,
+        typer.Option("--out", help="the sweep folder (default: runs/sweeps/<name>/; rerun it to resume)"),
+    ] = None,
+    workers: Annotated[
+        int | None, typer.Option(min=1, help="local worker processes (default: the cores)")
+    ] = None,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(help="an existing dask cluster, e.g. tcp://HOST:8786 (then --workers is theirs)"),
+    ] = None,
+    dry_run: Annotated[
+        bool, typer.Option("--dry-run", help="resolve and list the points; run nothing")
+    ] = False,
+    json_out: JsonOption = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="no progress bar and no claims table")] = False,
+    debug: Annotated[bool, typer.Option(help="show tracebacks")] = False,
+) -> None:
+    """Run a sweep: base scenarios × robots × axis values (grid, random or bisect) on a dask cluster;
+    write DIR/sweep.parquet, the per-point records, claims.csv, report.md and figures.
+
+    Every point is resolved first (a bad axis path or value: exit 2, nothing written); workers must
+    run the same git revision and packages (else exit 2); finished points are skipped, so a rerun
+    resumes. Exit 0: every point has a record (a fallen run is data); 1: interrupted or points lost
+    (rerun to complete them); 2: bad input."""
+    from hwbc_cli.model.robot import load_robot, robots_dir
+    from hwbc_cli.results.lock import check_usable
+    from hwbc_cli.sweep.cluster import WorkerMismatch
+    from hwbc_cli.sweep.runner import SweepInterrupted, plan, run_sweep
+    from hwbc_cli.sweep.spec import describe, load_sweep
+
+    _logging(debug)
+    _handle_signals()
+    try:
+        spec = load_sweep(sweep_file)
+        points = plan(spec)
+        for name in dict.fromkeys(p.robot for p in points):
+            load_robot(name, robots_dir())
+        out = Path(out_arg) if out_arg else Path("runs") / "sweeps" / spec.name
+        check_usable(out)
+    except HwbcError as exc:
+        raise _bad_input(exc, debug) from None
+    if dry_run:
+        typer.echo(describe(spec, points))
+        for p in points:
+            typer.echo(f"  {p.point_id}  {p.base} ({p.robot})  {json.dumps(p.values)}")
+        return
+    if not quiet:
+        _say("note", describe(spec, points))
+    _compile_kernels_once(points[0].robot)  # fills numba's cache before the local workers start
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+    columns = (TextColumn(f"{spec.name[:24]:<24}"), BarColumn(), TextColumn("{task.completed:>4.0f}/{task.total:<4.0f}"),
+               TextColumn("failed {task.fields[failed]} fell {task.fields[fell]} workers {task.fields[workers]}"),
+               TimeElapsedColumn(), TextColumn("eta"), TimeRemainingColumn())  # fmt: skip
+    interrupted = ""
+    with Progress(*columns, console=err_console, disable=quiet or json_out) as bar:
+        task = bar.add_task(spec.name, total=len(points), failed=0, fell=0, workers=0)
+
+        def update(c: Any) -> None:
+            bar.update(task, total=c.total, completed=c.done, failed=c.failed, fell=c.fell, workers=c.workers)
+
+        try:
+            result = run_sweep(spec, out, workers=workers, scheduler=scheduler, notify=update, planned=points)
+        except (WorkerMismatch, HwbcError) as exc:
+            raise _bad_input(exc, debug) from None
+        except SweepInterrupted as exc:
+            result, interrupted = exc.result, str(exc)
+    c = result.counts
+    if json_out:
+        typer.echo(json.dumps({"folder": str(out), "parquet": str(out / "sweep.parquet"), "runs": c.total,
+                               "done": c.done, "skipped": c.skipped, "failed": c.failed, "fell": c.fell,
+                               "lost": result.lost, "interrupted": interrupted or None}, indent=2))  # fmt: skip
+    else:
+        _say("note", f"{c.done} of {c.total} runs recorded ({c.skipped} found finished, {c.fell} fell, "
+                     f"{c.failed} failed); {out / 'sweep.parquet'}, report: {out / 'report.md'}")  # fmt: skip
+        if not quiet and not interrupted:
+            _sweep_report(out, "table", False, debug)
+    if interrupted or result.lost or c.done < c.total:
+        _say("warning", f"{'interrupted (' + interrupted + '): ' if interrupted else ''}{c.total - c.done} runs "
+                        "have no record: rerun the same command to complete them")  # fmt: skip
+        raise typer.Exit(code=1)
+
+
+def _sweep_report(folder: Path, fmt: str, check: bool, debug: bool) -> None:
+    """`hwbc compare SWEEP_DIR` (and the end of `hwbc sweep`): per claim, the fraction of points where
+    it holds, the worst point and the boundary; rebuilds DIR/claims.csv, report.md and figures."""
+    from hwbc_cli.sweep.report import load_report
+
+    try:
+        rep = load_report(folder)
+    except HwbcError as exc:
+        raise _bad_input(exc, debug) from None
+    if fmt == "json":
+        typer.echo(json.dumps(rep, indent=2))
+    elif fmt == "md":
+        typer.echo((folder / "report.md").read_text(), nl=False)
+    elif fmt == "csv":
+        path = folder / "claims.csv"
+        typer.echo(path.read_text() if path.is_file() else "", nl=False)
+    else:
+        table = Table(title=f"claims over the points of {folder}")
+        for col in ("scenario", "robot", "claim", "bounds", "held", "worst point (ratio)", "boundary"):
+            table.add_column(Text(col))
+        for s in rep["claims"]:
+            held = f"{s['held']}/{s['judged']}" + (f" ({s['invalid']} invalid)" if s["invalid"] else "")
+            worst = ", ".join(
+                f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in s["worst"].items()
+            )
+            table.add_row(s["scenario"], s["robot"], Text(s["text"]), f"{s['low']:g} – {s['high']:g}", held,
+                          Text(f"{worst} ({s['worst_ratio']:.3g})"), Text("; ".join(s["boundary"][:3]) or "—"))  # fmt: skip
+        console.print(table)
+    if check and any(s["held"] < s["points"] for s in rep["claims"]):
         raise typer.Exit(code=1)
 
 

@@ -19,9 +19,11 @@ def test_list_shows_toro():
 
 
 def test_validate_accepts_the_shipped_scenarios():
-    res = hwbc("validate", "scenarios/")
+    res = hwbc("validate", "scenarios/", "scenarios/multi_contact/")
     assert res.returncode == 0, res.stderr
-    assert res.stdout.count(": ok") == 5
+    shipped = [*ROOT.glob("scenarios/*.yaml"), *ROOT.glob("scenarios/multi_contact/*.yaml")]
+    assert len(shipped) >= 9  # the five paper scenarios, push_recovery, three multi-contact ones
+    assert res.stdout.count(": ok") == len(shipped)
 
 
 def test_bad_variant_is_exit_2_and_writes_nothing(tmp_path):
