@@ -11,7 +11,8 @@ from __future__ import annotations
 import logging
 import math
 import time
-from dataclasses import dataclass, field
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -23,6 +24,7 @@ from hwbc_cli.control.tasks import Reference, Tasks
 from hwbc_cli.control.variants import VARIANTS, get_variant
 from hwbc_cli.control.wrench_qp import FixedWrenchQP, WrenchQP, WrenchQPError, WrenchSolution
 from hwbc_cli.model.constants import GRAVITY
+from hwbc_cli.model.contacts import Contact, ContactSet
 from hwbc_cli.model.robot import Robot, available_robots, load_robot
 
 __all__ = ["Controller", "Reference", "TickResult", "compile_kernels"]
@@ -70,6 +72,24 @@ class Controller:
         self._last_F_bal = self.F_des.copy()
         self._failures = 0
         self._nF = 6 * psi
+
+    def scale_contact_loads(self, scales: Mapping[str, float]) -> None:
+        """From the next tick on, the named contacts' f_min, f_des and f_max times s in [0, 1] (the
+        others as built): a support contact whose load is ramped in or out (experiment/transitions.py).
+        At s = 0 the contact's normal force is pinned to 0 (f_min = f_max = 0) and with it, through
+        the friction rows, its tangential force; the soles share the rest of the weight in F_bal^d."""
+        if unknown := set(scales) - set(self.contacts.names):
+            raise ValueError(f"{sorted(unknown)}: not contacts of this controller ({self.contacts.names})")
+
+        def scaled(c: Contact, s: float) -> Contact:
+            f_des = None if c.f_des is None else s * c.f_des
+            return replace(
+                c, f_min=s * c.f_min, f_des=f_des, f_max=s * c.f_max if c.f_max < math.inf else c.f_max
+            )
+
+        cs = ContactSet(tuple(scaled(c, scales[c.name]) if c.name in scales else c for c in self.contacts))
+        self.F_des = cs.desired_wrenches(self.robot.mass * GRAVITY)
+        self.tick_qp.set_contact_bounds(self.F_des, cs.array("f_min"), cs.array("f_max"))
 
     def capture_reference(self, q: np.ndarray) -> Reference:
         """The current poses as references (done after the robot has settled)."""

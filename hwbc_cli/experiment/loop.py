@@ -27,6 +27,7 @@ from hwbc_cli.experiment.limits import JointLimitMonitor
 from hwbc_cli.experiment.quantities import cop_excursion, rotation_angle
 from hwbc_cli.experiment.references import References
 from hwbc_cli.experiment.scenario import Scenario
+from hwbc_cli.experiment.transitions import ContactSchedule
 from hwbc_cli.model.constants import CONTROL_DT
 from hwbc_cli.model.robot import Robot, load_robot
 from hwbc_cli.model.supports import with_supports
@@ -117,8 +118,16 @@ class _Run:
 
     def __init__(self, scenario: Scenario, variant: str, sink: Sink | None) -> None:
         # a scenario's support contacts join the soles; their hands leave the interaction task
-        self.robot = robot = with_supports(load_robot(scenario.robot), scenario.contacts)
-        self.ctrl = Controller(robot, variant, scenario.params)
+        robot = with_supports(load_robot(scenario.robot), scenario.contacts)
+        # ... or join and leave it during the run (experiment/transitions.py): one structure per phase
+        self.schedule: ContactSchedule | None = None
+        self.ctrl: Controller | ContactSchedule
+        if any(c.scheduled for c in scenario.contacts):
+            self.ctrl = self.schedule = ContactSchedule(robot, variant, scenario.params, scenario.contacts)
+            robot = self.schedule.robot  # every contact and every role that interacts at some time
+        else:
+            self.ctrl = Controller(robot, variant, scenario.params)
+        self.robot = robot
         self.plant = Plant(robot, scenario.disturbances, scenario.plant)
         qpos, qvel = robot.standing_mj_state()
         self.plant.reset(qpos, qvel, t0=-scenario.settle_time)
@@ -158,6 +167,8 @@ class _Run:
             self.refs = self._capture()
         t = round(self.plant.t, 9)  # MuJoCo adds 1e-3 per tick: 0.9999999999 is the tick at t = 1 s
         ref = self.refs.at(max(t, 0.0)) if k >= self.n_settle else self.refs.base
+        if self.schedule is not None:  # the task structure and contact loads of time t
+            ref = self.schedule.prepare(t, self.q, ref)
         res = self.ctrl.tick(self.q, self.v, ref)
         self.ticks[k] = res.timing["tick"]
         self.k = k + 1

@@ -43,6 +43,17 @@ has a physical range, given here and in `LIMITS` (why each bound: below)::
           offset: [0.1, 0, 0]       # centre of its top face minus the contact point at the standing
                                     # pose, each -2 .. 2 m; default [0, 0, 0] (the point on its top)
                                     # (controller.contact's f_min and mu, if given, apply to it too)
+        f_max: 150.0                # cap on its normal force, f_des .. 1962 N; default none (required
+                                    # with engage or release)
+        engage: 1.5                 # schedule (experiment/transitions.py), s after t = 0; default: none,
+        release: 6.0                # a balancing contact throughout. Before engage (settle included) and
+        ramp: 0.5                   # from release + ramp on the role interacts (its references move it,
+        lift: 0.03                  # its hand_r_* may be evaluated); its f_min, f_des and f_max are
+                                    # scaled by 0 -> 1 over [engage, engage + ramp] and 1 -> 0 over
+                                    # [release, release + ramp]; after that its reference is its pose
+                                    # then, raised by lift [m] over ramp. engage + ramp < duration;
+                                    # engage + ramp <= release; release + ramp < duration; ramp 1 ms ..
+                                    # 60 s, default 0.5; lift 0 .. 0.3 m (with release), default 0
     controller:                     # overrides of params.ControllerParams (defaults: the robot's, else Table II)
       com_damping_z: damped         # params.COM_DAMPING_Z
       qp_backend: qpoases           # params.QP_BACKENDS
@@ -115,6 +126,9 @@ arithmetic stays finite, checked with the extreme values at the boundaries):
 - contacts: a contact point within 0.3 m of the hand frame (on the hand, not beside it); a support's
   edges 0.01 .. 2 m (thinner is no support for MuJoCo's soft contact, larger than a room is no table);
   f_des >= f_min, which the QP could never go below; mu, f_min and Q_diag as controller.contact.
+  A schedule's ramp >= 1 ms (one control period; 0 would be a jump) and <= 60 s (longer is no
+  transition); f_max >= f_des, required with a schedule (the ramp scales it: without a cap the QP loads
+  the hand to its optimum in one tick); lift <= 0.3 m (a hand's reach off its support).
 - mu <= 10: dry friction is below ~1.5 (rubber on concrete ~1); at 10 the friction limit never binds.
 - gains <= 1e6 (a larger one is a typo); the QP weights Q_diag and soft_weight_base within 1e-6 .. 1e6:
   the QP is scaled by their square roots (Q_diag 5e-324 made TORO fall standing still).
@@ -162,7 +176,7 @@ from hwbc_cli.errors import ModelError, ScenarioError
 from hwbc_cli.experiment.quantities import NEEDS_PUSH, PER_RUN, QUANTITIES
 from hwbc_cli.model.constants import CONTROL_DT, GRAVITY
 from hwbc_cli.model.spec import DEFAULT_MU, MAX_MASS, ROLES, RobotSpec, load_spec, robots_dir
-from hwbc_cli.model.supports import POINT_Q_DIAG, SupportBox, SupportContact
+from hwbc_cli.model.supports import DEFAULT_RAMP, POINT_Q_DIAG, SupportBox, SupportContact
 from hwbc_cli.plant.disturbances import BASE, Disturbance, Push, StaticLoad
 from hwbc_cli.plant.params import ModelMismatch, PlantParams, Sensing, TorqueInterface
 from hwbc_cli.yamlnodes import (
@@ -268,6 +282,18 @@ LIMITS: dict[str, Limits] = {
     ),
     "contacts.f_des": Limits(0.0, MAX_FORCE, unit="N", why=f"and >= f_min; the weight of {MAX_MASS:g} kg"),
     "contacts.Q_diag": Limits(MIN_WEIGHT, MAX_GAIN, why=_WEIGHT),
+    "contacts.engage": Limits(0.0, MAX_DURATION, unit="s", why=_BEFORE_END),
+    "contacts.release": Limits(0.0, MAX_DURATION, unit="s", why="after engage + ramp, before the end"),
+    "contacts.ramp": Limits(
+        CONTROL_DT,
+        60.0,
+        unit="s",
+        why="at least one control period (0 would be a jump); a minute of ramping is no transition",
+    ),  # fmt: skip
+    "contacts.f_max": Limits(
+        0.0, MAX_FORCE, strict=True, unit="N", why=f"and >= f_des; the weight of {MAX_MASS:g} kg"
+    ),
+    "contacts.lift": Limits(0.0, 0.3, unit="m", why="upwards, off the support, within the arm's reach"),
     "contacts.support.size": Limits(
         0.01, MAX_REACH, unit="m", why="thinner is no support for a soft contact; larger is no table"
     ),
@@ -341,6 +367,8 @@ _TOP_KEYS = (
     "plant",
     "claims",
 )
+_CONTACT_KEYS = ("point", "mu", "f_min", "f_des", "Q_diag", "support")
+_SCHEDULE_KEYS = ("engage", "release", "ramp", "f_max", "lift")  # in SupportContact's order
 _CHOICES = {"com_damping_z": COM_DAMPING_Z, "qp_backend": QP_BACKENDS, "friction": FRICTION_MODELS}
 _SINE_TIMING = ("frequency", "ramp_up", "hold", "ramp_down")
 # (kind, rotational) -> (required keys, optional keys) besides `kind`
@@ -648,7 +676,7 @@ class _Reader(NodeReader):
         )
         loads = self.opt(top, "loads", (), self.loads, spec, duration)
         pushes = self.opt(top, "pushes", (), self.pushes, spec, duration)
-        contacts = self.opt(top, "contacts", (), self.contacts, spec)
+        contacts = self.opt(top, "contacts", (), self.contacts, spec, duration)
         if contacts:
             self.contact_roles(top, contacts, refs, evaluate)
         for q in NEEDS_PUSH:
@@ -865,11 +893,13 @@ class _Reader(NodeReader):
             )  # fmt: skip
         return value
 
-    def contacts(self, node: Node, spec: RobotSpec | None) -> tuple[SupportContact, ...]:
+    def contacts(
+        self, node: Node, spec: RobotSpec | None, duration: float | None
+    ) -> tuple[SupportContact, ...]:
         roles = tuple(spec.frames) if spec is not None else ROLES
         out = []
         for role, v in self.mapping(node, "contacts", roles, what="role").items():
-            c = self.attempt(None, self.support_contact, v, join("contacts", role), role)
+            c = self.attempt(None, self.support_contact, v, join("contacts", role), role, duration)
             if c is not None:
                 out.append(c)
         if out and len(out) == len(roles):
@@ -878,8 +908,10 @@ class _Reader(NodeReader):
             )
         return tuple(out)
 
-    def support_contact(self, node: Node, path: str, role: str) -> SupportContact | None:
-        e = self.mapping(node, path, ("point", "mu", "f_min", "f_des", "Q_diag", "support"), ("support",))
+    def support_contact(
+        self, node: Node, path: str, role: str, duration: float | None
+    ) -> SupportContact | None:
+        e = self.mapping(node, path, (*_CONTACT_KEYS, *_SCHEDULE_KEYS), ("support",))
         noted = len(self.problems)
 
         def vec(entry: dict[str, Node], at: str, key: str, n: int, default: Any) -> Any:
@@ -902,23 +934,73 @@ class _Reader(NodeReader):
             box = SupportBox(size, offset) if size is not None else None
         if box is None or len(self.problems) > noted:
             return None
-        return SupportContact(role, point, mu, f_min, f_des, box, q_diag)
+        schedule = self.schedule(e, path, f_des, duration)
+        if len(self.problems) > noted:
+            return None
+        return SupportContact(role, point, mu, f_min, f_des, box, q_diag, **schedule)
+
+    def schedule(
+        self, e: dict[str, Node], path: str, f_des: float, duration: float | None
+    ) -> dict[str, float | None]:
+        """A support contact's engage, release, ramp, f_max and lift (experiment/transitions.py), each
+        None if not given; the checks that relate them to each other and to the run."""
+        noted = len(self.problems)
+        got = {k: self.opt(e, k, None, self.num, join(path, k), f"contacts.{k}") for k in _SCHEDULE_KEYS}
+        if len(self.problems) > noted:
+            return got
+        engage, release, ramp, f_max, lift = (got[k] for k in _SCHEDULE_KEYS)
+        r = DEFAULT_RAMP if ramp is None else ramp
+        if engage is None and release is None:
+            for k in ("ramp", "lift"):
+                if k in e:
+                    self.note(e[k], join(path, k), "needs engage or release (the schedule it belongs to)")
+        if lift is not None and release is None:
+            self.note(e["lift"], join(path, "lift"), "needs release (the hand rises after it lets go)")
+        if f_max is not None and f_max < f_des:
+            self.note(e["f_max"], join(path, "f_max"), f"{f_max:g} N is below f_des {f_des:g} N")
+        if (engage is not None or release is not None) and f_max is None:
+            self.note(
+                e.get("engage", e.get("release")), join(path, "f_max"),
+                "required with engage or release: the ramps scale the bounds [f_min, f_max] of the "
+                "hand's normal force, and without a cap the QP would load the hand in one tick",
+            )  # fmt: skip
+        if engage is not None and duration is not None and engage + r >= duration:
+            self.note(
+                e["engage"], join(path, "engage"),
+                f"the load is ramped in until {engage + r:g} s, after the run ({duration:g} s)",
+            )  # fmt: skip
+        if release is not None:
+            if engage is not None and release < engage + r:
+                self.note(
+                    e["release"], join(path, "release"),
+                    f"{release:g} s is before the load is ramped in (engage + ramp = {engage + r:g} s)",
+                )  # fmt: skip
+            if duration is not None and release + r >= duration:
+                self.note(
+                    e["release"], join(path, "release"),
+                    f"the hand leaves the support at release + ramp = {release + r:g} s, not before the "
+                    f"end ({duration:g} s)",
+                )  # fmt: skip
+        return got
 
     def contact_roles(
         self, top: dict[str, Node], contacts: tuple[SupportContact, ...], refs: dict[str, Reference],
         evaluate: tuple[str, ...],
     ) -> None:  # fmt: skip
-        """A contact role leaves the interaction task: no moving reference, no evaluated error."""
+        """A contact role leaves the interaction task: no moving reference, no evaluated error, unless
+        it is scheduled: before `engage` its reference moves it (onto the support), and its error is a
+        column (the error to that reference, which the hand follows before engage and after release)."""
         for c in contacts:
             ref = refs.get(c.role, Reference())
-            if (ref.position.kind, ref.orientation.kind) != ("constant", "constant"):
+            moving = (ref.position.kind, ref.orientation.kind) != ("constant", "constant")
+            if moving and c.engage is None:
                 self.note(
                     top["references"], join("references", c.role),
                     f"{c.role} is a support contact (contacts.{c.role}): the support holds it, it takes "
-                    "no reference trajectory",
+                    f"no reference trajectory (unless it reaches the support: contacts.{c.role}.engage)",
                 )  # fmt: skip
             for q in evaluate:
-                if q.startswith(f"{c.role}_"):
+                if q.startswith(f"{c.role}_") and not c.scheduled:
                     self.note(
                         top["evaluate"], "evaluate",
                         f"{q}: {c.role} is a support contact (contacts.{c.role}), not an interaction task",

@@ -16,6 +16,7 @@ that lifts off its support is no fall.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 from dataclasses import dataclass, replace
 
@@ -33,6 +34,7 @@ class Contact:
     floor: bool = True  # on the floor: the fall check calls it lifted above z = contact_lift a fall
     f_des: float | None = None  # normal force of F_bal^d [N]; None: an equal share of the rest of m g
     Q_diag: tuple[float, ...] | None = None  # its 6 QP weights; None: the controller's (Table II's)
+    f_max: float = math.inf  # maximum normal force [N]: a support contact's load cap (inf: none)
 
     @property
     def point(self) -> bool:
@@ -64,15 +66,15 @@ class ContactSet:
         return tuple(c.frame for c in self.contacts)
 
     def array(self, field: str) -> np.ndarray:
-        """(ψ,) per-contact values of mu, f_min, x_min, x_max, y_min or y_max."""
+        """(ψ,) per-contact values of mu, f_min, f_max, x_min, x_max, y_min or y_max."""
         if field in ("x_min", "x_max", "y_min", "y_max"):
             axis, k = field[0], int(field.endswith("max"))
             return np.array([getattr(c, axis)[k] for c in self.contacts], dtype=float)
         return np.array([getattr(c, field) for c in self.contacts], dtype=float)
 
     def qp_constants(self) -> dict[str, np.ndarray]:
-        """The per-contact fields of the wrench QP (WrenchProblem's mu, f_min, x_min … y_max)."""
-        return {f: self.array(f) for f in ("mu", "f_min", "x_min", "x_max", "y_min", "y_max")}
+        """The per-contact fields of the wrench QP (WrenchProblem's mu, f_min, x_min … y_max, f_max)."""
+        return {f: self.array(f) for f in ("mu", "f_min", "x_min", "x_max", "y_min", "y_max", "f_max")}
 
     def desired_wrenches(self, weight: float) -> np.ndarray:
         """F_bal^d (6ψ,): the normal forces, CoP at each contact's origin. A contact with f_des gets it;

@@ -24,6 +24,7 @@ palm with a CoP rectangle would be a model of a contact the plant does not make.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 import mujoco
@@ -42,6 +43,7 @@ SUPPORT_FRICTION = (1.0, 0.005, 0.0001)  # the floor's (DESIGN.md §9): the QP's
 # QP weights of a point contact: forces like a sole's (Table II), m_x, m_y pinned by the zero
 # rectangle anyway, m_z (no row holds it) as heavy as a weight may be, so the QP leaves it at ~0
 POINT_Q_DIAG = (1e-3, 1e-3, 1e-3, 1.0, 1.0, 1e6)
+DEFAULT_RAMP = 0.5  # s: a scheduled contact's load ramp (experiment/transitions.py)
 
 
 @dataclass(frozen=True)
@@ -59,17 +61,52 @@ class SupportContact:
     f_des: float  # normal force of F_bal^d [N]: the soles share the rest of the weight
     support: SupportBox
     Q_diag: tuple[float, ...] = POINT_Q_DIAG
+    # The schedule (experiment/transitions.py; None: engaged from the start, never released, as before
+    # schedules existed). Times in s after t = 0; the load is ramped over `ramp` after `engage` and
+    # after `release` (the hand leaves the contact set at release + ramp).
+    engage: float | None = None
+    release: float | None = None
+    ramp: float | None = None  # None: DEFAULT_RAMP
+    f_max: float | None = None  # maximum normal force [N] (None: no cap); the ramps scale it
+    lift: float | None = None  # after release: the hand's reference rises this much [m] over `ramp`
 
     @property
     def frame(self) -> str:
         """The name of the contact frame (pinocchio frame and MuJoCo site) that with_supports adds."""
         return f"{self.role}_contact"
 
+    @property
+    def scheduled(self) -> bool:
+        """Engaged or released during the run (else a balancing contact throughout)."""
+        return self.engage is not None or self.release is not None
+
+    @property
+    def ramp_s(self) -> float:
+        return DEFAULT_RAMP if self.ramp is None else self.ramp
+
+    def engaged(self, t: float) -> bool:
+        """A balancing contact at time t: from `engage` (or always) until release + ramp (or always)."""
+        after = self.engage is None or t >= self.engage
+        return after and (self.release is None or t < self.release + self.ramp_s)
+
+    def load_scale(self, t: float) -> float:
+        """s(t) in [0, 1], the factor on f_min, f_des and f_max: 0 at `engage`, rising linearly to 1
+        over `ramp`, falling linearly from 1 at `release` to 0 at release + ramp; 1 without a schedule."""
+        s = 1.0
+        if self.engage is not None:
+            s = min(s, (t - self.engage) / self.ramp_s)
+        if self.release is not None:
+            s = min(s, (self.release + self.ramp_s - t) / self.ramp_s)
+        return min(1.0, max(0.0, s))
+
     def to_dict(self) -> dict[str, object]:
+        schedule = {k: getattr(self, k) for k in ("engage", "release", "ramp", "f_max", "lift")}
         return {
             "point": list(self.point), "mu": self.mu, "f_min": self.f_min,
             "f_des": self.f_des, "Q_diag": list(self.Q_diag),
             "support": {"size": list(self.support.size), "offset": list(self.support.offset)},
+            # only the keys given: the resolved scenarios (and hashes) from before schedules stay
+            **{k: v for k, v in schedule.items() if v is not None},
         }  # fmt: skip
 
 
@@ -124,6 +161,7 @@ def with_supports(robot: Robot, supports: tuple[SupportContact, ...]) -> Robot:
                 floor=False,
                 f_des=s.f_des,
                 Q_diag=s.Q_diag,
+                f_max=math.inf if s.f_max is None else s.f_max,
             )  # fmt: skip
         )
     try:
@@ -151,4 +189,31 @@ def with_supports(robot: Robot, supports: tuple[SupportContact, ...]) -> Robot:
         robot, model=model, mj_model=mj_model, state_map=StateMap.build(model, mj_model), contacts=cset,
         hands=hands, frame_ids=frame_ids, frame_support=frame_support(model, list(frame_ids.values())),
         site_ids=site_ids,
+    )  # fmt: skip
+
+
+def releasing(robot: Robot, roles: tuple[str, ...]) -> Robot:
+    """The supported robot (with_supports) with the support contacts `roles` off their supports: out
+    of the contact set, back among the interaction roles (in robot.yaml's order), the structure of
+    Table I for a hand that reaches for or leaves its support (experiment/transitions.py). The
+    interaction frame of such a role is its contact frame (the pad's lowest point, world axes at the
+    standing pose), not the role's own frame: on and off the support the controller then holds the
+    same point, the J_bal rows of the contact and the J_int rows of the hand are the same rows, and
+    the logged pose (`<role>_x` ...) is one point throughout. Model and scene stay those of `robot`."""
+    if not roles:
+        return robot
+    frame_of = {c.name: c.frame for c in robot.contacts}
+    if missing := [r for r in roles if r not in frame_of or r in robot.spec.contacts.names]:
+        raise ModelError(f"{missing}: not support contacts of this robot ({robot.contacts.names})")
+    contacts = ContactSet(tuple(c for c in robot.contacts if c.name not in roles))
+    hands = tuple(h for h in robot.spec.frames if h in robot.hands or h in roles)
+    frame_names = {c.name: c.frame for c in contacts} | {
+        h: frame_of[h] if h in roles else robot.spec.frames[h] for h in hands
+    }
+    model, mj_model = robot.model, robot.mj_model
+    frame_ids = {k: model.getFrameId(f) for k, f in frame_names.items()}
+    site_ids = {k: mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_SITE, f) for k, f in frame_names.items()}
+    return replace(
+        robot, contacts=contacts, hands=hands, frame_ids=frame_ids, site_ids=site_ids,
+        frame_support=frame_support(model, list(frame_ids.values())),
     )  # fmt: skip

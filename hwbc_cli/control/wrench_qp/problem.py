@@ -40,6 +40,9 @@ class WrenchProblem:
     x_max: np.ndarray | float
     y_min: np.ndarray | float
     y_max: np.ndarray | float
+    # maximum normal force [N] (eq. 13's upper side, not in the paper: inf for the soles; a support
+    # contact's load cap while it is ramped in or out, experiment/transitions.py)
+    f_max: np.ndarray | float = np.inf
 
     def __post_init__(self) -> None:
         n_gen, n_F = np.shape(self.G)
@@ -53,7 +56,7 @@ class WrenchProblem:
         for name, r in self.r_tasks.items():
             if np.shape(r) != (n_gen,):
                 raise ValueError(f"r_tasks[{name!r}] must have shape ({n_gen},), got {np.shape(r)}")
-        for name in ("mu", "f_min", "x_min", "x_max", "y_min", "y_max"):
+        for name in ("mu", "f_min", "x_min", "x_max", "y_min", "y_max", "f_max"):
             object.__setattr__(self, name, np.broadcast_to(np.asarray(getattr(self, name), float), (psi,)))
 
     @property
@@ -103,15 +106,15 @@ class WrenchQPError(QPError):
 def contact_rows(p: WrenchProblem, friction: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Linear rows of eq. (13)-(15) per contact in the sole frame: lb <= C F_bal <= ub."""
     k = ROWS_PER_CONTACT[friction]
-    mu_, f_min, x_min, x_max, y_min, y_max = (
-        np.asarray(getattr(p, f)) for f in ("mu", "f_min", "x_min", "x_max", "y_min", "y_max")
+    mu_, f_min, x_min, x_max, y_min, y_max, f_max = (
+        np.asarray(getattr(p, f)) for f in ("mu", "f_min", "x_min", "x_max", "y_min", "y_max", "f_max")
     )  # (psi,) each: WrenchProblem broadcasts them
     C = np.zeros((k * p.n_contacts, 6 * p.n_contacts))
     lb, ub = np.full(len(C), -np.inf), np.zeros(len(C))
     for i in range(p.n_contacts):
         r, c = k * i, 6 * i
         mu, fx, fy, fz, mx, my = mu_[i], c, c + 1, c + 2, c + 3, c + 4
-        C[r, fz], lb[r], ub[r] = 1.0, f_min[i], np.inf  # (13)
+        C[r, fz], lb[r], ub[r] = 1.0, f_min[i], f_max[i]  # (13), with an optional cap
         pyramid = [{fx: 1, fz: -mu}, {fx: -1, fz: -mu}, {fy: 1, fz: -mu}, {fy: -1, fz: -mu}]  # (14)
         rows = [] if friction == "cone" else pyramid
         rows += [  # (15): x_min f_z <= -m_y <= x_max f_z, y_min f_z <= m_x <= y_max f_z

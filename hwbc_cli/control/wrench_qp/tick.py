@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -53,6 +54,18 @@ class FixedWrenchQP:
         sense[:6] = DAQP_EQ
         self._daqp = DaqpWarm(sense)
         self.t_build = self.t_solve = 0.0
+
+    def set_contact_bounds(self, F_des: np.ndarray, f_min: np.ndarray, f_max: np.ndarray) -> None:
+        """New F_bal^d and normal-force bounds (eq. 13) from the next tick on: a support contact whose
+        load is ramped in or out (experiment/transitions.py). Rewrites the constant contact rows and
+        the shift z_d = D F_bal^d in place (the sizes, Q and the solver workspace stay)."""
+        self.constants = {**self.constants, "F_des": F_des, "f_min": f_min, "f_max": f_max}
+        self.F_des = np.asarray(F_des, float)
+        self.z_d = self.D * self.F_des
+        self._dummy = replace(self._dummy, F_des=self.F_des, f_min=f_min, f_max=f_max)
+        C, lbC, ubC = scale(*contact_rows(self._dummy, self.qp.friction), self.D, self.z_d)
+        nG = self.nG
+        self.A[nG:], self.lb[nG:], self.ub[nG:] = C, lbC, ubC
 
     def _solve_hard(self) -> Solved:
         if self.qp.backend == "qpoases":
