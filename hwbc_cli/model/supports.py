@@ -118,38 +118,15 @@ def with_supports(robot: Robot, supports: tuple[SupportContact, ...]) -> Robot:
     data = model.createData()
     pin.framesForwardKinematics(model, data, robot.q_stand)
     m0 = robot.mj_model
-    d0 = mujoco.MjData(m0)
-    d0.qpos[:], _ = robot.standing_mj_state()
-    mujoco.mj_forward(m0, d0)
     scene = mujoco.MjSpec.from_file(str(robot.spec.scene_file))
+    add_to_scene(scene, robot, supports)  # checks that each role is an interaction role
     contacts = list(robot.contacts)
     for s in supports:
-        if s.role not in robot.hands:
-            raise ModelError(
-                f"contacts.{s.role}: not an interaction role of robot {robot.name} ({robot.hands})"
-            )
-        fid, site = robot.frame_ids[s.role], robot.site_ids[s.role]
+        fid = robot.frame_ids[s.role]
         p_w = data.oMf[fid].translation + np.asarray(s.point, dtype=float)  # the contact point, standing
         parent = model.frames[fid]
         placement = data.oMi[parent.parentJoint].actInv(pin.SE3(np.eye(3), p_w))
         model.addFrame(pin.Frame(s.frame, parent.parentJoint, fid, placement, pin.FrameType.OP_FRAME))
-        body = int(m0.site_bodyid[site])
-        R_b, x_b = d0.xmat[body].reshape(3, 3), d0.xpos[body]
-        quat = np.zeros(4)
-        mujoco.mju_mat2Quat(quat, R_b.T.flatten())  # the site's axes: W's, at the standing pose
-        hand = scene.body(mujoco.mj_id2name(m0, mujoco.mjtObj.mjOBJ_BODY, body))
-        hand.add_site(name=s.frame, pos=R_b.T @ (p_w - x_b), quat=quat, size=[0.01, 0.01, 0.01])
-        hand.add_geom(
-            name=f"{s.frame}_pad", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[PAD_RADIUS, 0, 0],
-            pos=R_b.T @ (p_w + [0.0, 0.0, PAD_RADIUS] - x_b), contype=SUPPORT_BIT, conaffinity=0,
-            rgba=[0.9, 0.5, 0.1, 1.0],
-        )  # fmt: skip
-        half = np.asarray(s.support.size, dtype=float) / 2.0
-        scene.worldbody.add_geom(
-            name=f"{s.role}_support", type=mujoco.mjtGeom.mjGEOM_BOX, size=half,
-            pos=p_w + np.asarray(s.support.offset, dtype=float) - [0.0, 0.0, half[2]],
-            contype=0, conaffinity=SUPPORT_BIT, friction=SUPPORT_FRICTION, rgba=[0.6, 0.45, 0.3, 1.0],
-        )  # fmt: skip
         contacts.append(
             Contact(
                 s.role,
@@ -190,6 +167,43 @@ def with_supports(robot: Robot, supports: tuple[SupportContact, ...]) -> Robot:
         hands=hands, frame_ids=frame_ids, frame_support=frame_support(model, list(frame_ids.values())),
         site_ids=site_ids,
     )  # fmt: skip
+
+
+def add_to_scene(scene: mujoco.MjSpec, robot: Robot, supports: tuple[SupportContact, ...]) -> None:
+    """Per support contact, the contact site and the pad on the hand and the box in the world, added to
+    `scene` (a MjSpec of robot's scene file; robot: without supports). with_supports compiles the
+    plant from it; a renderer (render/video.py) adds them to its own copy of the scene, so a video
+    shows the support the run leaned on."""
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, robot.q_stand)
+    m0 = robot.mj_model
+    d0 = mujoco.MjData(m0)
+    d0.qpos[:], _ = robot.standing_mj_state()
+    mujoco.mj_forward(m0, d0)
+    for s in supports:
+        if s.role not in robot.hands:
+            raise ModelError(
+                f"contacts.{s.role}: not an interaction role of robot {robot.name} ({robot.hands})"
+            )
+        fid, site = robot.frame_ids[s.role], robot.site_ids[s.role]
+        p_w = data.oMf[fid].translation + np.asarray(s.point, dtype=float)  # the contact point, standing
+        body = int(m0.site_bodyid[site])
+        R_b, x_b = d0.xmat[body].reshape(3, 3), d0.xpos[body]
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, R_b.T.flatten())  # the site's axes: W's, at the standing pose
+        hand = scene.body(mujoco.mj_id2name(m0, mujoco.mjtObj.mjOBJ_BODY, body))
+        hand.add_site(name=s.frame, pos=R_b.T @ (p_w - x_b), quat=quat, size=[0.01, 0.01, 0.01])
+        hand.add_geom(
+            name=f"{s.frame}_pad", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[PAD_RADIUS, 0, 0],
+            pos=R_b.T @ (p_w + [0.0, 0.0, PAD_RADIUS] - x_b), contype=SUPPORT_BIT, conaffinity=0,
+            rgba=[0.9, 0.5, 0.1, 1.0],
+        )  # fmt: skip
+        half = np.asarray(s.support.size, dtype=float) / 2.0
+        scene.worldbody.add_geom(
+            name=f"{s.role}_support", type=mujoco.mjtGeom.mjGEOM_BOX, size=half,
+            pos=p_w + np.asarray(s.support.offset, dtype=float) - [0.0, 0.0, half[2]],
+            contype=0, conaffinity=SUPPORT_BIT, friction=SUPPORT_FRICTION, rgba=[0.6, 0.45, 0.3, 1.0],
+        )  # fmt: skip
 
 
 def releasing(robot: Robot, roles: tuple[str, ...]) -> Robot:

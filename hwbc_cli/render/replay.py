@@ -24,8 +24,10 @@ import pandas as pd
 from hwbc_cli.control.variants import REGISTRY, legend_order
 from hwbc_cli.errors import HwbcError
 from hwbc_cli.experiment.loop import STATE_BASE
+from hwbc_cli.experiment.scenario import scenario_from_dict
 from hwbc_cli.model.robot import Robot, load_robot
 from hwbc_cli.model.state import quat_xyzw_to_wxyz
+from hwbc_cli.model.supports import SupportContact, add_to_scene, with_supports
 from hwbc_cli.results.store import run_status
 from hwbc_cli.results.timeseries import read_timeseries
 
@@ -216,6 +218,8 @@ class Replay:
 
 
 def robot_of(run: Run) -> Robot:
+    """The robot the run used: its robot file, with the scenario's support contacts (a hand on a
+    table: model/supports.py) if it had any."""
     robot = load_robot(run.robot)
     recorded = run.info.get("robot_digest")
     if recorded and recorded != robot.spec.digest:
@@ -223,7 +227,30 @@ def robot_of(run: Run) -> Robot:
             "%s: robot %s's files changed since the run (digest %s, now %s): the replay poses today's model",
             run.folder, robot.name, recorded, robot.spec.digest,
         )  # fmt: skip
-    return robot
+    return with_supports(robot, supports_of(run))
+
+
+def supports_of(run: Run) -> tuple[SupportContact, ...]:
+    """The support contacts of the run's scenario, read back from its resolved form in run.json."""
+    resolved = run.info.get("scenario", {})
+    if not resolved.get("contacts"):
+        return ()
+    try:
+        return scenario_from_dict(resolved, source=str(run.folder / "run.json")).contacts
+    except HwbcError as exc:
+        log.warning(
+            "%s: its support contacts cannot be read back (%s): the video shows none", run.folder, exc
+        )
+        return ()
+
+
+def scene_spec_of(run: Run) -> mujoco.MjSpec:
+    """The MjSpec of the run's scene (its robot's scene file, plus its supports): what a renderer
+    compiles its own copy from."""
+    robot = load_robot(run.robot)
+    spec = mujoco.MjSpec.from_file(str(robot.spec.scene_file))
+    add_to_scene(spec, robot, supports_of(run))
+    return spec
 
 
 def frame_times(t_start: float, t_end: float, fps: float, speed: float) -> np.ndarray:

@@ -33,7 +33,7 @@ from hwbc_cli.errors import HwbcError
 from hwbc_cli.model.constants import GRAVITY
 from hwbc_cli.model.robot import Robot
 from hwbc_cli.render import gl
-from hwbc_cli.render.replay import Load, Replay, Run, frame_times, robot_of, start_time
+from hwbc_cli.render.replay import Load, Replay, Run, frame_times, robot_of, scene_spec_of, start_time
 
 Progress = Callable[[float], None]
 CAMERAS = ("track", "fixed")
@@ -112,11 +112,12 @@ def tile_text(run: Run) -> tuple[str, str]:
     return run.label + status, run.scenario + paper
 
 
-def scene_model(robot: Robot, width: int, height: int) -> mujoco.MjModel:
+def scene_model(robot: Robot, width: int, height: int, spec: mujoco.MjSpec | None = None) -> mujoco.MjModel:
     """The robot's scene compiled again for rendering only: a checker texture on the floor plane(s),
     a gradient sky, a light robot colour, the offscreen buffer at the tile size, no multisampling.
     Same bodies, joints and qpos layout as robot.mj_model (checked), which the run's physics used."""
-    spec = mujoco.MjSpec.from_file(str(robot.spec.scene_file))
+    if spec is None:  # else the run's own scene (replay.scene_spec_of: with its supports)
+        spec = mujoco.MjSpec.from_file(str(robot.spec.scene_file))
     spec.add_texture(
         name="hwbc_render_grid", type=mujoco.mjtTexture.mjTEXTURE_2D, builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
         rgb1=[0.80, 0.82, 0.84], rgb2=[0.64, 0.66, 0.69], width=256, height=256,
@@ -389,7 +390,9 @@ class Video:
             if run.robot not in robots:
                 robots[run.robot] = robot_of(run)
             if run.robot not in models:
-                models[run.robot] = scene_model(robots[run.robot], settings.width, settings.height)
+                models[run.robot] = scene_model(
+                    robots[run.robot], settings.width, settings.height, scene_spec_of(run)
+                )
             self.tiles.append(_Tile(run, robots[run.robot], models[run.robot], settings))
         self.renderers: dict[str, mujoco.Renderer] = {}
         try:

@@ -11,7 +11,7 @@ import time
 
 import numpy as np
 
-from hwbc_cli.render.replay import Replay, Run, robot_of, start_time
+from hwbc_cli.render.replay import Replay, Run, robot_of, scene_spec_of, start_time
 from hwbc_cli.render.video import ORANGE, SKY_BLUE, add_sphere, scene_model
 
 GLFW_SPACE, GLFW_RIGHT, GLFW_LEFT, GLFW_HOME = 32, 262, 263, 268
@@ -46,7 +46,7 @@ def view(run: Run, speed: float = 1.0) -> None:
     import mujoco.viewer
 
     robot = robot_of(run)
-    model = scene_model(robot, 640, 480)
+    model = scene_model(robot, 640, 480, scene_spec_of(run))
     replay = Replay(run, robot, model)
     s = run.series
     refs = [s[[f"ref_{f}_{a}" for a in "xyz"]].to_numpy(float) for f in ("com", *robot.hands)]
