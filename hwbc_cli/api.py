@@ -119,7 +119,7 @@ def new_scenario_text(name: str, template: str | Path = "com_step") -> str:
         )
     doc = schema.__doc__ or ""
     block = doc[doc.index("Schema") : doc.index("Why the bounds")].rstrip().splitlines()
-    head = [
+    preamble = [
         f"# {name}: made by `hwbc new-scenario {name} --from {template}` from {path.name}.",
         f"# Check it: `hwbc validate {name}.yaml`; run it: `hwbc run {name}.yaml`; see `hwbc list --frames`",
         "# for the frames it can name. The schema (from hwbc_cli/experiment/scenario.py):",
@@ -138,7 +138,7 @@ def new_scenario_text(name: str, template: str | Path = "com_step") -> str:
     if any(line.startswith("# claims:") for line in body):
         i = body.index("# claims:")
         body.insert(i, f"# The claims of {path.name} (the paper's, about that experiment); state your own:")
-    text = "\n".join([*head, *body]) + "\n"
+    text = "\n".join([*preamble, *body]) + "\n"
     scenario_from_dict(yaml.safe_load(text), source=f"new-scenario {name}")  # a template that loads
     return text
 

@@ -558,7 +558,7 @@ def compare(
             default.relative if tolerance is None else tolerance, default.absolute if floor is None else floor
         )
         ba = cmp.before_after(loaded[0], loaded[1], tol)
-        head = f"OLD {paths[0]}, NEW {paths[1]}; tolerance {tol.describe()}: {cmp.diff_summary(ba)}"
+        title = f"OLD {paths[0]}, NEW {paths[1]}; tolerance {tol.describe()}: {cmp.diff_summary(ba)}"
         scenarios, metrics, claims = cmp.diff_tables(ba)
         if fmt == "csv":
             typer.echo(cmp.diff_tidy(ba).to_csv(index=False), nl=False)
@@ -566,9 +566,9 @@ def compare(
             typer.echo(cmp.dumps(cmp.diff_json(ba)))
         elif fmt == "md":
             parts = [("Scenarios", scenarios), ("Metrics", metrics), ("Paper claims", claims)]
-            typer.echo(f"{head}\n\n" + "\n\n".join(f"### {t}\n\n{cmp.to_markdown(df)}" for t, df in parts))
+            typer.echo(f"{title}\n\n" + "\n\n".join(f"### {t}\n\n{cmp.to_markdown(df)}" for t, df in parts))
         else:
-            typer.echo(head)
+            typer.echo(title)
             show([("scenarios", scenarios), ("metrics", metrics), ("paper claims", claims)])
         if check and ba.flagged:
             for line in cmp.diff_problems(ba):

@@ -125,7 +125,7 @@ def table(
     rows = []
     for info, summary, ax in zip(infos, frames, axcols, strict=True):
         sw = info["sweep"]
-        head = {"sweep": sweep_name, "point_id": sw["point_id"], "scenario": sw["base"], "robot": info.get("robot", ""),
+        key = {"sweep": sweep_name, "point_id": sw["point_id"], "scenario": sw["base"], "robot": info.get("robot", ""),
                 "variant": info.get("variant", ""), "bisect_group": sw.get("group", ""), **ax}  # fmt: skip
         limits = "+".join(info.get("joint_limits", {}).get("touched", {}))
         tail = {"status": info.get("status", ""), "reason": info.get("reason", ""), "joint_limits": limits,
@@ -135,7 +135,7 @@ def table(
                 "overrides": json.dumps(sw.get("overrides", {}), sort_keys=True)}  # fmt: skip
         for _, r in summary.iterrows():
             for stat in STATISTICS:
-                rows.append({**head, "quantity": r["quantity"], "unit": r["unit"], "statistic": stat,
+                rows.append({**key, "quantity": r["quantity"], "unit": r["unit"], "statistic": stat,
                              "value": float(r[stat]), **tail})  # fmt: skip
     df = pd.DataFrame(rows)
     order = ["scenario", "robot", *[c for c in df.columns if c not in (*COLUMNS, *VALUE_COLUMNS)], "variant",

@@ -457,13 +457,13 @@ def axis_overrides(axis: Axis, value: Any, base: dict[str, Any]) -> dict[str, An
     """{path: value} of one axis value on one base (to_dict()): [*] expanded over the base's list,
     scale factors multiplied into the base's value."""
     if "[*]" in axis.path:
-        head, tail = axis.path.split("[*]", 1)
-        items = _at(base, head)
+        prefix, tail = axis.path.split("[*]", 1)
+        items = _at(base, prefix)
         if not isinstance(items, list) or not items:
             raise HwbcError(
-                f"{axis.path}: the scenario has no items at {head} (nothing for [*] to stand for)"
+                f"{axis.path}: the scenario has no items at {prefix} (nothing for [*] to stand for)"
             )
-        paths = [f"{head}[{i}]{tail}" for i in range(len(items))]
+        paths = [f"{prefix}[{i}]{tail}" for i in range(len(items))]
     else:
         paths = [axis.path]
     out = {}
