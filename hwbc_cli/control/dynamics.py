@@ -9,13 +9,21 @@ and M̃ = T⁻ᵀ M T⁻¹, g̃ = T⁻ᵀ g, M̃⁻¹ = T M⁻¹ Tᵀ, J̃_k = J
 Frame Jacobians J_k are LOCAL_WORLD_ALIGNED: (linear velocity of the frame origin, angular
 velocity), both in W axes. Placements follow pinocchio's oMf ("frame f in the world o").
 
-The controller needs neither M̃ nor M̃⁻¹: the hierarchy works with M⁻¹ and T (hierarchy.py). The
-explicit M̃, M̃⁻¹ and g̃ that the tests check the identities with are in tests/reference.py.
+The controller needs neither M̃ nor M̃⁻¹, nor M⁻¹: the hierarchy works with the sparse factor
+M = Lᵀ D L of the joint-space inertia and the first six rows of T and T⁻¹ (hierarchy.py,
+kernels.mass_factor), and M is formed (crba) only when the hierarchy asks for it: HRO never does. The explicit M̃, M̃⁻¹ and g̃ that the tests
+check the identities with are in tests/reference.py.
+
+Per tick the pinocchio passes are the joint Jacobians (with the forward kinematics), the frame
+placements and the CoM Jacobian (with the CoM), then, for the hierarchical variants, crba. The
+compiled kernel reads pinocchio's storage in place (`PinocchioViews`): no per-frame Python objects.
 """
 
 from __future__ import annotations
 
+import ctypes
 import time
+import weakref
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -26,6 +34,77 @@ from hwbc_cli.control import kernels
 from hwbc_cli.model.robot import Robot
 
 
+def dof_parents(model: pin.Model) -> np.ndarray:
+    """(nv,) int64: each velocity's parent velocity in the kinematic tree (−1 for the root): the
+    previous dof of its joint, or the last dof of the parent joint. The sparsity of M's factor."""
+    parent = np.full(model.nv, -1, dtype=np.int64)
+    for j in range(1, model.njoints):
+        i0, p = model.idx_vs[j], model.parents[j]
+        parent[i0] = model.idx_vs[p] + model.nvs[p] - 1 if p > 0 else -1
+        parent[i0 + 1 : i0 + model.nvs[j]] = np.arange(i0, i0 + model.nvs[j] - 1)
+    return parent
+
+
+class PinocchioViews:
+    """numpy views of one pin.Data's storage that the tick's kernel reads, made once per Data:
+    oMf as an (nframes, 12) array (per frame the rotation column-major, then the translation: the
+    layout of pinocchio's SE3 in its std::vector, checked here), the joint Jacobians data.J and the
+    CoM data.com[0]; and the model's dof parents. If the layout check fails (another pinocchio
+    build), oMf is copied frame by frame each tick instead (`placements`)."""
+
+    def __init__(self, model: pin.Model, data: pin.Data, frame_ids: np.ndarray) -> None:
+        self.frame_ids = frame_ids
+        self.J = data.J
+        self.com = data.com[0]
+        self.parent = dof_parents(model)
+        self.oMf: np.ndarray | None = None
+        nf = model.nframes
+        r0, r1, t0 = data.oMf[0].rotation, data.oMf[min(1, nf - 1)].rotation, data.oMf[0].translation
+        base = r0.ctypes.data
+        if (
+            nf > 1
+            and r1.ctypes.data - base == 96
+            and t0.ctypes.data - base == 72
+            and r0.strides == (8, 24)
+            and not r0.flags["OWNDATA"]
+        ):
+            raw = np.frombuffer((ctypes.c_double * (12 * nf)).from_address(base), dtype=float).reshape(nf, 12)
+            fid = int(frame_ids[-1])
+            if np.array_equal(
+                raw[fid, :9].reshape(3, 3, order="F"), data.oMf[fid].rotation
+            ) and np.array_equal(raw[fid, 9:], data.oMf[fid].translation):
+                self.oMf = raw
+
+    def placements(self, data: pin.Data) -> np.ndarray:
+        """oMf of data (this Data) as (nframes, 12): the view, or a copy of the frames the tick reads."""
+        if self.oMf is not None:
+            return self.oMf
+        oMf = data.oMf
+        raw = np.zeros((len(oMf), 12))
+        for fid in self.frame_ids:
+            raw[fid, :9] = oMf[fid].rotation.ravel(order="F")
+            raw[fid, 9:] = oMf[fid].translation
+        return raw
+
+
+# id(data) → (weak reference to data, its views). Not a WeakKeyDictionary: pin.Data's == compares
+# the whole workspace (~100 µs). The views do not keep data alive (eigenpy's views have no base):
+# the entry goes when data does.
+_VIEWS: dict[int, tuple[weakref.ref[pin.Data], PinocchioViews]] = {}
+
+
+def views(robot: Robot, data: pin.Data) -> PinocchioViews:
+    """The PinocchioViews of data (made on first use)."""
+    key = id(data)
+    entry = _VIEWS.get(key)
+    if entry is not None and entry[0]() is data:
+        return entry[1]
+    fids = np.array(list(robot.frame_ids.values()), dtype=np.int64)
+    v = PinocchioViews(robot.model, data, fids)
+    _VIEWS[key] = (weakref.ref(data, lambda _, key=key, table=_VIEWS: table.pop(key, None)), v)  # type: ignore[misc]
+    return v
+
+
 @dataclass(eq=False)
 class ComDynamics:
     """One configuration's quantities in CoM coordinates. Frame dicts are keyed like robot.frame_ids."""
@@ -33,14 +112,47 @@ class ComDynamics:
     x_c: np.ndarray  # (3,) CoM position in W
     R_c: np.ndarray  # (3,3) orientation of frame C (= base orientation) in W
     xi: np.ndarray  # (6+n,) ξ = T v
-    T: np.ndarray
-    T_inv: np.ndarray
-    M_inv: np.ndarray  # M⁻¹ in pinocchio coordinates
+    T6: np.ndarray  # (6, 6+n): the first six rows of T (T is I below them)
+    T_inv6: np.ndarray  # (6, 6+n): the first six rows of T⁻¹ (likewise)
     frames: tuple[str, ...]  # row-block order of the stacks below
     H: np.ndarray  # (len(frames), 4, 4): the frame placements oMf (origin and orientation in W)
     twists: np.ndarray  # (6 · len(frames),): the frame twists (v, ω) in W axes, stacked
     J_t_stack: np.ndarray  # (6 · len(frames), 6+n): the J̃_k stacked
     J_stack: np.ndarray  # the same frames' Jacobians J_k in pinocchio coordinates (J̃_k = J_k T⁻¹)
+    robot: Robot
+    data: pin.Data  # pinocchio workspace for M_factor (crba recomputes its kinematics from q)
+    q: np.ndarray
+    parent: np.ndarray  # (nv,) dof parents (dof_parents)
+
+    @cached_property
+    def T(self) -> np.ndarray:
+        """T (6+n, 6+n)."""
+        T = np.eye(len(self.xi))
+        T[:6] = self.T6
+        return T
+
+    @cached_property
+    def T_inv(self) -> np.ndarray:
+        """T⁻¹ (6+n, 6+n)."""
+        T_inv = np.eye(len(self.xi))
+        T_inv[:6] = self.T_inv6
+        return T_inv
+
+    def mass_matrix(self) -> np.ndarray:
+        """M at q from crba: its upper triangle is what kernels.mass_factor reads. A view of data's
+        storage, valid until data's next crba (kernels.hierarchy_columns factors it at once)."""
+        return pin.crba(self.robot.model, self.data, self.q)
+
+    @cached_property
+    def M_factor(self) -> np.ndarray:
+        """M = Lᵀ D L (kernels.mass_factor: D on the diagonal, L below; empty if M is not positive
+        definite), as the hierarchy forms it."""
+        return kernels.mass_factor(self.mass_matrix(), self.parent)
+
+    @cached_property
+    def M_inv(self) -> np.ndarray:
+        """M⁻¹ in pinocchio coordinates, from M_factor (the tick never forms it)."""
+        return kernels.mass_inverse(self.M_factor, self.parent)
 
     # Per-frame views of the stacks, keyed by frame name (formed on first use: the controller
     # indexes the stacks, the runner reads p and R at its sample rate).
@@ -74,30 +186,23 @@ def compute(
     robot: Robot, data: pin.Data, q: np.ndarray, v: np.ndarray, timing: dict[str, float] | None = None
 ) -> ComDynamics:
     """All CoM-coordinate quantities at (q, v), for the robot's frames (robot.frame_ids: the
-    contacts, then the hands; keyed by contact name and role).
+    contacts, then the hands; keyed by contact name and role). M's factor is formed on first use.
 
     timing, if given, receives the seconds spent in pinocchio ("pinocchio") and after ("com_coords").
     """
     t0 = time.perf_counter()
     model = robot.model
+    pv = views(robot, data)
     pin.computeJointJacobians(model, data, q)  # forward kinematics + joint Jacobians
     pin.updateFramePlacements(model, data)
-    J_com = pin.jacobianCenterOfMass(model, data, False)  # uses the kinematics above
-    x_c = data.com[0].copy()
-    # pinocchio ≥ 3 fills both triangles of M⁻¹ (tests/control/test_fast_path.py checks it).
-    M_inv = pin.computeMinverse(model, data, q)
-    frame_ids = robot.frame_ids
-    oMf = data.oMf
-    H = np.array([oMf[fid].homogeneous for fid in frame_ids.values()])  # (k, 4, 4) oMf
-    J_joint = data.J
+    J_com = pin.jacobianCenterOfMass(model, data, False)  # uses the kinematics above; also data.com
     t1 = time.perf_counter()
-
-    J, R_base, T, T_inv, J_t_stack, twists, xi = kernels.com_coordinates(
-        J_joint, H, robot.frame_support, J_com, q, v
+    H, J, x_c, R_base, T6, T_inv6, J_t_stack, twists, xi = kernels.com_coordinates(
+        pv.J, pv.placements(data), pv.frame_ids, robot.frame_support, J_com, pv.com, q, v
     )
     d = ComDynamics(
-        x_c=x_c, R_c=R_base, xi=xi, T=T, T_inv=T_inv, M_inv=M_inv, frames=tuple(frame_ids), H=H,
-        twists=twists, J_t_stack=J_t_stack, J_stack=J,
+        x_c=x_c, R_c=R_base, xi=xi, T6=T6, T_inv6=T_inv6, frames=tuple(robot.frame_ids), H=H,
+        twists=twists, J_t_stack=J_t_stack, J_stack=J, robot=robot, data=data, q=q.copy(), parent=pv.parent,
     )  # fmt: skip
     if timing is not None:
         timing["pinocchio"], timing["com_coords"] = t1 - t0, time.perf_counter() - t1

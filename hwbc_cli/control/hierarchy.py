@@ -39,8 +39,8 @@ def task_columns(
     J_all M̃⁻¹ J_allᵀ = L Lᵀ and its Cholesky factor is the leading block L_i of L. Forward
     substitution with L gives L_i⁻¹ b for every level at once; zeroing the rows below m_i and
     back-substituting with Lᵀ gives Λ_i (J_aug,i M̃⁻¹ w_i) padded with zeros. The products are
-    formed in pinocchio's coordinates, K M⁻¹ Kᵀ = J̃ M̃⁻¹ J̃ᵀ, so M̃⁻¹ is never formed
-    (kernels.hierarchy_columns).
+    formed in pinocchio's coordinates, K M⁻¹ Kᵀ = J̃ M̃⁻¹ J̃ᵀ, from the sparse factor M = Lᵀ D L
+    (d.M_factor), so neither M̃⁻¹ nor M⁻¹ is formed (kernels.hierarchy_columns).
 
     The damping part (λ > 0): r["pose"] = N_4 J_poseᵀ F["pose"] + N_4,reg J_poseᵀ F["pose_damping"],
     N_4,reg = I − J_allᵀ (J_all M̃⁻¹ J_allᵀ + E)⁻¹ J_all M̃⁻¹ with E = λ · diag(J_all M̃⁻¹ J_allᵀ) on
@@ -53,7 +53,7 @@ def task_columns(
     Both regularized projections are dissipative: θ̇ᵀ N_null,reg θ̇ ≥ 0, and uᵀ M̃⁻¹ N_4,reg u ≥ 0
     (E ≥ 0 makes the subtracted term smaller than the exact projector's); tests/control/test_hierarchy.py.
     """
-    n = d.T.shape[0] - 6
+    n = len(d.xi) - 6
     n_int = len(F["int"])
     lam = float(damping_reg)
     tau_damp = F["pose_damping"] if "pose_damping" in F else np.zeros(n)
@@ -65,14 +65,12 @@ def task_columns(
         w_com = np.zeros(6 + n)
         w_com[:6] = F["com"]  # J_c = [I 0]
         return {"int": J_t[n_bal:].T @ F["int"], "com": w_com}, tau_after
-    K = {"int": d.J_stack[n_bal : n_bal + n_int], "com": d.T[:6]}  # J̃_k = K_k T⁻¹
     k2, k3 = variant.order
-    K_all = np.concatenate([d.J_stack[:n_bal], K[k2], K[k3]])
-    m_1, m_2 = n_bal, n_bal + len(K[k2])  # rows of J_aug on levels 2 and 3
-    reg = (m_1, m_2) if k2 == "int" else (m_2, len(K_all))  # the interaction rows
+    # J̃_k = K_k T⁻¹ with K_int the interaction frames' rows of d.J_stack and K_com = T₆
     R, ok = kernels.hierarchy_columns(
-        K_all, m_1, m_2, d.M_inv, d.T_inv, F[k2], F[k3], F["pose"], tau_damp, *reg, lam
-    )
+        d.J_stack, n_bal, n_int, k2 == "int", d.T6, d.T_inv6, d.mass_matrix(), d.parent, F[k2], F[k3],
+        F["pose"], tau_damp, lam,
+    )  # fmt: skip
     if not ok:
-        raise np.linalg.LinAlgError("J_aug M̃⁻¹ J_augᵀ is not positive definite")
+        raise np.linalg.LinAlgError("M or J_aug M̃⁻¹ J_augᵀ is not positive definite")
     return {k2: R[:, 0], k3: R[:, 1], "pose": R[:, 2]}, np.zeros(n)

@@ -66,35 +66,99 @@ def frame_jacobians(J_joint, H, support):
 
 
 @kernel
-def com_coordinates(J_joint, H, support, J_com, q, v):
-    """The frame Jacobians J (frame_jacobians), the base orientation R_base (from q's quaternion),
-    T and T⁻¹ (closed form), J̃ = J T⁻¹, the frame twists J v and ξ = T v.
+def frame_placements(oMf, fids):
+    """H (k, 4, 4) of the frames fids from oMf (nframes, 12): pinocchio's data.oMf as stored, per frame
+    the rotation column by column, then the translation (dynamics.PinocchioViews)."""
+    k = fids.shape[0]
+    H = np.zeros((k, 4, 4))
+    for f in range(k):
+        row = oMf[fids[f]]
+        for i in range(3):
+            H[f, i, 0], H[f, i, 1], H[f, i, 2], H[f, i, 3] = row[i], row[i + 3], row[i + 6], row[9 + i]
+        H[f, 3, 3] = 1.0
+    return H
+
+
+@kernel
+def com_coordinates(J_joint, oMf, fids, support, J_com, com, q, v):
+    """The frame placements H (frame_placements), the frame Jacobians J (frame_jacobians), the CoM
+    position x_c (a copy of com), the base orientation R_base (from q's quaternion), the first six
+    rows T₆ of T and of T⁻¹ (closed form; both are I below), J̃ = J T⁻¹, the frame twists J v and ξ = T v.
 
     ẋ_c = A_l v_lin + A_a ω_b + A_θ θ̇ (the rows of J_com) with A_l = R_base: the CoM moves rigidly
     with the base translation, and pinocchio's v_lin is in the base frame, so A_l⁻¹ = R_baseᵀ.
     T and T⁻¹ differ from I only in their first six rows.
     """
+    H = frame_placements(oMf, fids)
     J = frame_jacobians(J_joint, H, support)
     R_base = base_rotation(q[3:7])
     nv = J.shape[1]
     Rt = R_base.T.copy()
-    T = np.eye(nv)
-    T[:3] = J_com
-    T[3:6, 3:6] = R_base
-    T_inv = np.eye(nv)
+    T6 = np.zeros((6, nv))  # the first six rows of T (the others are [0 I])
+    T6[:3] = J_com
+    T6[3:6, 3:6] = R_base
     # Rows 0..2 of T⁻¹: −A_l⁻¹ [A_l A_a A_θ] with A_l⁻¹ = Rᵀ, then the A_l block → Rᵀ and the A_a
     # block → −Rᵀ A_a Rᵀ (the base angular velocity is in W: ω_b = Rᵀ ω_c).
+    T_inv6 = np.zeros((6, nv))
     top = -(Rt @ J_com)
     top[:, :3] = Rt
     top[:, 3:6] = np.ascontiguousarray(top[:, 3:6]) @ Rt
-    T_inv[:3] = top
-    T_inv[3:6, 3:6] = Rt
-    return J, R_base, T, T_inv, to_com_coordinates(J, T_inv), J @ v, T @ v
+    T_inv6[:3] = top
+    T_inv6[3:6, 3:6] = Rt
+    xi = v.copy()
+    xi[:6] = T6 @ v
+    return H, J, com.copy(), R_base, T6, T_inv6, to_com_coordinates(J, T_inv6), J @ v, xi
+
+
+@kernel
+def mass_factor(M, parent):
+    """The sparse factorization M = Lᵀ D L of the joint-space inertia (Featherstone's LTDL, RBDA
+    §6.5): L unit lower triangular with L[i, j] ≠ 0 only where dof j is an ancestor of dof i
+    (parent[i]: the dof's parent dof, −1 for the root), so the kinematic tree causes no fill-in.
+    Reads M's upper triangle (crba's) on the tree's nonzeros only. Returns one (nv, nv) array: D on
+    the diagonal, L below it (zero elsewhere); an empty array if M is not positive definite."""
+    nv = M.shape[0]
+    A = np.zeros((nv, nv))
+    for k in range(nv):
+        A[k, k] = M[k, k]
+        i = parent[k]
+        while i >= 0:
+            A[k, i] = M[i, k]
+            i = parent[i]
+    for k in range(nv - 1, -1, -1):
+        d = A[k, k]
+        if not d > 0.0:  # also catches NaN
+            return np.empty((0, 0))
+        i = parent[k]
+        while i >= 0:
+            a = A[k, i] / d
+            j = i
+            while j >= 0:
+                A[i, j] -= a * A[k, j]
+                j = parent[j]
+            A[k, i] = a
+            i = parent[i]
+    return A
+
+
+@kernel
+def _solve_factor_T(A, parent, X):
+    """X ← L⁻ᵀ X in place for the factor A of mass_factor (X (nv, c): one right-hand side per column;
+    the rows of X are contiguous, so the inner loop runs over them)."""
+    nv, c = X.shape
+    for k in range(nv - 1, -1, -1):
+        i = parent[k]
+        while i >= 0:
+            a = A[k, i]
+            for j in range(c):
+                X[i, j] -= a * X[k, j]
+            i = parent[i]
 
 
 @kernel
 def to_com_coordinates(K, T_inv):
-    """K T⁻¹ for rows K in pinocchio coordinates: T⁻¹ is I outside its first six rows."""
+    """K T⁻¹ for rows K in pinocchio coordinates: T⁻¹ is I outside its first six rows (T_inv: T⁻¹ or
+    only those rows)."""
     out = K.copy()
     out[:, :6] = 0.0
     out += np.ascontiguousarray(K[:, :6]) @ T_inv[:6]
@@ -103,7 +167,8 @@ def to_com_coordinates(K, T_inv):
 
 @kernel
 def from_com_coordinates_T(X, T_inv):
-    """T⁻ᵀ X for X (nv, c): the only step of the hierarchy that leaves pinocchio's coordinates."""
+    """T⁻ᵀ X for X (nv, c): the only step of the hierarchy that leaves pinocchio's coordinates
+    (T_inv: T⁻¹ or its first six rows)."""
     out = X.copy()
     out[:6] = 0.0
     out += T_inv[:6].T @ np.ascontiguousarray(X[:6])
@@ -225,39 +290,76 @@ def _cholesky_regularized(S, L, reg_lo, reg_hi, lam):
 
 
 @kernel
-def hierarchy_columns(K, m_1, m_2, M_inv, T_inv, F_2, F_3, tau_pose, tau_damp, reg_lo, reg_hi, lam):
+def mass_inverse(A, parent):
+    """M⁻¹ = L⁻¹ D⁻¹ L⁻ᵀ from mass_factor's A (for the tests and for readers; the tick never forms it)."""
+    nv = A.shape[0]
+    Y = np.eye(nv)
+    _solve_factor_T(A, parent, Y)  # L⁻ᵀ
+    for k in range(nv):
+        Y[k] /= math.sqrt(A[k, k])
+    return np.ascontiguousarray(Y.T) @ Y
+
+
+@kernel
+def hierarchy_columns(J, n_bal, n_int, int_first, T6, T_inv, M, parent, F_2, F_3, tau_pose, tau_damp, lam):
     """N_k J̃_kᵀ F_k (nv, 3) for the tasks on levels 2 and 3 and the posture, from the task rows in
-    pinocchio coordinates: K = [J_bal; K_2; K_3] with J̃ = K T⁻¹ (a frame's LWA Jacobian, or T₆ = the
-    first six rows of T for the CoM task, since J_c = [I 0] = T₆ T⁻¹). Level 2 starts at row m_1,
-    level 3 at m_2. ok is False if J_all M̃⁻¹ J_allᵀ is not positive definite.
+    pinocchio coordinates: K = [J_bal; K_2; K_3] with J̃ = K T⁻¹ (a frame's LWA Jacobian: the rows of
+    J, the n_bal balancing rows first, then the n_int interaction rows; or T₆ = the first six rows of
+    T for the CoM task, since J_c = [I 0] = T₆ T⁻¹). int_first: the interaction task is on level 2.
+    M (crba's upper triangle) and the dof parents: factored here (mass_factor). T_inv: T⁻¹ or its
+    first six rows. ok is False if M or J_all M̃⁻¹ J_allᵀ is not positive definite.
 
     With M̃⁻¹ = T M⁻¹ Tᵀ: J̃ M̃⁻¹ J̃ᵀ = K M⁻¹ Kᵀ, J̃ M̃⁻¹ w = K M⁻¹ (Tᵀ w) and J̃ᵀ y = T⁻ᵀ Kᵀ y, so
     N w = w − J̃ᵀ Λ J̃ M̃⁻¹ w = T⁻ᵀ (u − Kᵀ Λ K M⁻¹ u) with u = Tᵀ w: u = K_kᵀ F_k for a task column
-    and u = (0; τ_pose) for the posture (T is I in its last n rows). M̃⁻¹ is never formed, and one
-    Cholesky factor of K M⁻¹ Kᵀ serves every level (see hierarchy.task_columns).
+    and u = (0; τ_pose) for the posture (T is I in its last n rows). With M = Lᵀ D L and
+    W = D^{-1/2} L⁻ᵀ [Kᵀ U] (one sparse triangular solve for all right-hand sides), Wᵀ W holds both
+    K M⁻¹ Kᵀ and K M⁻¹ U: neither M⁻¹ nor M̃⁻¹ is formed, and one Cholesky factor of K M⁻¹ Kᵀ
+    serves every level (see hierarchy.task_columns).
 
     The posture column is N_4 (0; τ_pose) + N_4,reg (0; τ_damp): N_4,reg has Λ_reg = (K M⁻¹ Kᵀ + E)⁻¹,
-    E = lam · diag(K M⁻¹ Kᵀ) on rows reg_lo..reg_hi−1 and 0 elsewhere (a second Cholesky factor).
+    E = lam · diag(K M⁻¹ Kᵀ) on the interaction rows and 0 elsewhere (a second Cholesky factor).
     lam = 0: τ_damp is projected exactly with τ_pose (one factor, the paper's N_4).
     """
-    m, nv = K.shape
-    Ut = np.zeros((4, nv))  # the four u as rows: level 2, level 3, posture, posture damping
-    Ut[0] = K[m_1:m_2].T @ F_2
-    Ut[1] = K[m_2:].T @ F_3
-    Ut[2, 6:] = tau_pose
-    Ut[3, 6:] = tau_damp
+    nv = J.shape[1]
+    m_1 = n_bal
+    m_2 = m_1 + (n_int if int_first else 6)
+    m = n_bal + n_int + 6
+    reg_lo, reg_hi = (m_1, m_2) if int_first else (m_2, m)
+    K = np.empty((m, nv))
+    K[:n_bal] = J[:n_bal]
+    K[reg_lo:reg_hi] = J[n_bal : n_bal + n_int]
+    c_lo = m_2 if int_first else m_1
+    K[c_lo : c_lo + 6] = T6[:6]
+    X = np.empty((nv, m + 4))  # [Kᵀ U]: the four u as columns (level 2, level 3, posture, posture damping)
+    X[:, :m] = K.T
+    X[:, m] = K[m_1:m_2].T @ F_2
+    X[:, m + 1] = K[m_2:].T @ F_3
+    X[:6, m + 2 :] = 0.0
+    X[6:, m + 2] = tau_pose
+    X[6:, m + 3] = tau_damp
     if lam == 0.0:  # the paper's projection of the whole posture torque
-        Ut[2, 6:] += tau_damp
-        Ut[3, 6:] = 0.0
-    P = K @ M_inv
-    S = P @ K.T
+        X[6:, m + 2] += tau_damp
+        X[6:, m + 3] = 0.0
+    Ut = np.ascontiguousarray(X[:, m:].T)  # the u as rows
+    A = mass_factor(M, parent)
+    if A.shape[0] == 0:  # M not positive definite: the unprojected columns, flagged (the caller raises)
+        U = np.ascontiguousarray(Ut[:3].T)
+        U[:, 2] += Ut[3]
+        return U, False
+    _solve_factor_T(A, parent, X)  # L⁻ᵀ [Kᵀ U]
+    for k in range(nv):
+        s = 1.0 / math.sqrt(A[k, k])
+        for j in range(m + 4):
+            X[k, j] *= s
+    C = np.ascontiguousarray(X.T) @ X  # [K M⁻¹ Kᵀ, K M⁻¹ U; Uᵀ M⁻¹ Kᵀ, ·]
+    S = np.ascontiguousarray(C[:m, :m])
     L = _cholesky_lower(S)
     L_reg = L if lam == 0.0 or L.shape[0] == 0 else _cholesky_regularized(S, L, reg_lo, reg_hi, lam)
     if L_reg.shape[0] == 0:  # not positive definite: the unprojected columns, flagged (the caller raises)
         U = np.ascontiguousarray(Ut[:3].T)
         U[:, 2] += Ut[3]
         return U, False
-    Zt = Ut @ P.T  # rows (K M⁻¹ u)ᵀ
+    Zt = np.ascontiguousarray(C[m:, :m])  # rows (K M⁻¹ u)ᵀ
     _solve_cholesky_rows(L, Zt[:3], np.array([m_1, m_2, m]))
     if lam != 0.0:
         _solve_cholesky_rows(L_reg, Zt[3:], np.array([m]))

@@ -5,10 +5,11 @@ phases in order: "stand" holds the captured references, "com_step" then raises t
 by COM_STEP (the step of scenarios/com_step.yaml). Every phase is `ticks` ticks, after WARMUP ticks
 that are not counted. Per part the median and the 99th percentile are reported in µs:
 
-    pinocchio   the pinocchio calls (kinematics, Jacobians, CoM, M, M⁻¹, g)
-    com_coords  T, T⁻¹, M̃⁻¹, g̃, J̃ (eq. 9)
+    pinocchio   the pinocchio calls of dynamics.compute (kinematics, joint and CoM Jacobians, frame placements)
+    com_coords  the frame placements, Jacobians and twists, T₆ and T⁻¹₆, J̃, ξ (eq. 9)
     tasks       F_int, F_c, τ_pose
-    hierarchy   projected task columns (eq. 3, 10, 21) and G
+    hierarchy   M (crba, projected variants only) and its sparse factor, the projected task
+                columns (eq. 3, 10, 21), and G
     qp_build    the hard stage's rows and bounds
     qp_solve    the solver (and, if the hard stage fails, every later stage)
     tick        state in → τ out, everything above included
