@@ -44,6 +44,33 @@ class Load:
     onset: float
 
 
+@dataclass(frozen=True)
+class PushShown:
+    """A push of the run's scenario (plant/disturbances.Push as run.json records it: a force, or an
+    impulse spread over its duration), world frame."""
+
+    target: str
+    force: tuple[float, float, float]  # N
+    start: float
+    end: float
+
+    @property
+    def magnitude(self) -> float:
+        return math.hypot(*self.force)
+
+
+def _pushes(scenario: dict[str, Any]) -> tuple[PushShown, ...]:
+    out = []
+    for p in scenario.get("pushes", []):
+        duration = float(p["duration"])
+        f = p["force"] if "force" in p else [x / duration for x in p["impulse"]]
+        start = float(p["start"])
+        out.append(
+            PushShown(str(p["frame"]), (float(f[0]), float(f[1]), float(f[2])), start, start + duration)
+        )
+    return tuple(out)
+
+
 @dataclass(frozen=True, eq=False)
 class Run:
     """One run folder: run.json and the time series (rows cut short by a killed writer dropped)."""
@@ -54,6 +81,7 @@ class Run:
     status: str  # ok | fell | interrupted | error (a `running` run whose process is gone: interrupted)
     reason: str
     loads: tuple[Load, ...] = field(default=())
+    pushes: tuple[PushShown, ...] = field(default=())
 
     @property
     def variant(self) -> str:
@@ -123,7 +151,7 @@ def load_run(folder: Path) -> Run:
         Load(str(ld["frame"]), float(ld["mass"]), float(ld.get("onset", 0.0)))
         for ld in info["scenario"].get("loads", [])
     )
-    return Run(folder, info, series, status, reason, loads)
+    return Run(folder, info, series, status, reason, loads, _pushes(info["scenario"]))
 
 
 def scenario_runs(folder: Path) -> list[Path]:

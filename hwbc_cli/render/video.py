@@ -3,8 +3,8 @@
 One tile per run, all tiles on one clock (the scenario's time), laid out in rows of up to three; a
 run that ended early (it fell, it was interrupted) holds its last pose, labelled. On every tile: the
 variant's paper label and the scenario, the time, the desired CoM and hand positions as translucent
-spheres (the measured ones as small solid dots of the same colour), and each static load as an arrow
-from the moment it acts.
+spheres (the measured ones as small solid dots of the same colour), each static load as an arrow
+from the moment it acts, and each push as an arrow along its force while it pushes.
 
 Speed, measured on a 2-core machine with software Mesa (llvmpipe, EGL): MuJoCo's default offscreen
 settings (4096² shadow map, 4× multisampling) cost ~85 ms to render a 640×480 frame; without
@@ -29,11 +29,21 @@ import mujoco
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
-from hwbc_cli.errors import HwbcError
+from hwbc_cli.errors import HwbcError, SimulationError
 from hwbc_cli.model.constants import GRAVITY
 from hwbc_cli.model.robot import Robot
+from hwbc_cli.plant.disturbances import resolve_target
 from hwbc_cli.render import gl
-from hwbc_cli.render.replay import Load, Replay, Run, frame_times, robot_of, scene_spec_of, start_time
+from hwbc_cli.render.replay import (
+    Load,
+    PushShown,
+    Replay,
+    Run,
+    frame_times,
+    robot_of,
+    scene_spec_of,
+    start_time,
+)
 
 Progress = Callable[[float], None]
 CAMERAS = ("track", "fixed")
@@ -42,11 +52,15 @@ MAX_TILES_PER_ROW = 3
 MIN_SIZE, MAX_SIZE = 64, 3840
 # Okabe & Ito's colour-blind-safe palette (also distinct in greyscale by lightness)
 ORANGE, SKY_BLUE, VERMILLION = (0.90, 0.62, 0.0), (0.34, 0.71, 0.91), (0.84, 0.37, 0.0)
+REDDISH_PURPLE = (0.80, 0.47, 0.65)  # Okabe-Ito, like the others: pushes
 # The tracking camera moves only once the CoM is this far from where it looks [m]: a balancing robot's
 # CoM moves millimetres to centimetres, and a camera that followed them would shift the whole picture
 # each frame (jitter to the eye; every pixel changed for the video and GIF encoders). A fall is followed.
 TRACK_SLACK = 0.1
 N_PER_M = 0.006  # load arrows: metres of arrow per newton (5 kg: 0.29 m)
+PUSH_M_PER_N = 0.004  # push arrows: metres per newton, at most PUSH_MAX_M (100 N: 0.4 m)
+PUSH_MAX_M = 0.5
+PUSH_GAP_M = 0.12  # the push arrow starts this far from the point it acts on (inside the pelvis)
 
 
 @dataclass(frozen=True)
@@ -172,7 +186,8 @@ class _Tile:
         self.camera.lookat[:] = com0
         self.height0 = 0.9 * float(com0[2])
         self.track = settings.camera == "track"
-        self.loads = [(ld, _load_point(self.replay, ld)) for ld in run.loads]
+        self.loads = [(ld, _load_point(self.replay, ld.target)) for ld in run.loads]
+        self.pushes = [(p, _load_point(self.replay, p.target)) for p in run.pushes]
 
     def draw(self, renderer: mujoco.Renderer, t: float) -> np.ndarray:
         k = self.replay.index(t)
@@ -201,19 +216,25 @@ class _Tile:
                     0.02,
                     (*VERMILLION, 1.0),
                 )
+        for push, at in self.pushes:  # an arrow along the push, while it acts
+            if push.start <= t_row < push.end:
+                p, force = at(data), np.asarray(push.force, dtype=float)
+                length = min(PUSH_M_PER_N * push.magnitude, PUSH_MAX_M)
+                u = force / max(push.magnitude, 1e-9)
+                tail = p + PUSH_GAP_M * u  # like a load's arrow: from where it acts, along the force
+                add_arrow(scene, tail, tail + length * u, 0.04, (*REDDISH_PURPLE, 1.0))
         return renderer.render()
 
 
-def _load_point(replay: Replay, load: Load) -> Callable[[mujoco.MjData], np.ndarray]:
-    """Where a load acts, as plant/disturbances.StaticLoad resolves its target: a role or contact of
-    the robot, an MJCF site, or an MJCF body (then at the body's CoM)."""
-    m = replay.model
-    site = replay.robot.site_ids.get(load.target, mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, load.target))
+def _load_point(replay: Replay, target: str) -> Callable[[mujoco.MjData], np.ndarray]:
+    """Where a load or push acts, resolved as the plant resolves it (plant/disturbances.resolve_target):
+    a role or contact of the robot, an MJCF site, `base`, or an MJCF body (then at the body's CoM)."""
+    try:
+        body, site = resolve_target(replay.model, replay.robot.site_ids, target, "load or push")
+    except SimulationError as exc:
+        raise HwbcError(f"{replay.run.folder}: {exc}") from None
     if site >= 0:
         return lambda d: d.site_xpos[site].copy()
-    body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, load.target)
-    if body < 1:
-        raise HwbcError(f"{replay.run.folder}: load target {load.target!r} is no site or body of the robot")
     return lambda d: d.xipos[body].copy()
 
 
@@ -290,14 +311,15 @@ class _Overlay:
         self.tiles, self.w, self.h = tiles, settings.width, settings.height
         self.big, self.small = max(11, self.h // 24), max(9, self.h // 32)
         self.pad = max(3, self.h // 80)
-        self.static: dict[tuple[int, int, bool], _Layer] = {}
+        self.static: dict[tuple[int, int, bool, int], _Layer] = {}
         self.clock: dict[str, _Layer] = {}
 
     def _labels(self, tile: _Tile, t: float) -> _Layer:
         """The tile's fixed text: label, scenario, the legend with the loads acting, the end of the run."""
         acting = tuple(ld for ld in tile.run.loads if t >= ld.onset)
+        pushing = tuple(p for p in tile.run.pushes if p.start <= t < p.end)
         ended = t > tile.run.t_end + 1e-6
-        key = (id(tile), len(acting), ended)
+        key = (id(tile), len(acting), ended, len(pushing))
         if key not in self.static:
             w, h, big, small, pad = self.w, self.h, self.big, self.small, self.pad
 
@@ -311,7 +333,7 @@ class _Overlay:
                     )
                     _text(draw, (w - pad, pad + int(1.3 * big)), f"{what} at {tile.run.t_end:.2f} s", small,
                           anchor="ra", fill=(255, 190, 120))  # fmt: skip
-                _legend(draw, (pad, h - pad), acting, small)
+                _legend(draw, (pad, h - pad), acting, small, pushing)
 
             self.static[key] = _Layer((w, h), paint)
         return self.static[key]
@@ -338,13 +360,20 @@ class _Overlay:
         return frame
 
 
-def _legend(draw: ImageDraw.ImageDraw, xy: tuple[int, int], acting: tuple[Load, ...], size: int) -> None:
-    """Bottom line of a tile: the markers' colours, and the loads acting now."""
+def _legend(
+    draw: ImageDraw.ImageDraw,
+    xy: tuple[int, int],
+    acting: tuple[Load, ...],
+    size: int,
+    pushing: tuple[PushShown, ...] = (),
+) -> None:
+    """Bottom line of a tile: the markers' colours, and the loads and pushes acting now."""
     x, y = xy
     items: list[tuple[tuple[float, float, float] | None, str]] = [
         (ORANGE, "CoM"), (SKY_BLUE, "hands"), (None, "(solid: measured, faint: desired)")
     ]  # fmt: skip
     items += [(VERMILLION, f"{ld.mass:g} kg at {ld.target}") for ld in acting]
+    items += [(REDDISH_PURPLE, f"push {p.magnitude:.0f} N at {p.target}") for p in pushing]
     font = _font(size)
     for colour, text in items:
         if colour is not None:

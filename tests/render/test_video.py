@@ -105,3 +105,26 @@ def test_in_process_gif(run_dir: Path, gl_backend: str, tmp_path: Path) -> None:
     video = frames(out)
     assert video.shape == (5, 64, 96, 3) and video.std() > 10
     assert not list(tmp_path.glob(".*tmp*"))  # written through a temporary name, renamed
+
+
+def test_a_push_is_drawn_while_it_acts_and_only_then(run_dir: Path, gl_backend: str, tmp_path: Path) -> None:
+    """The same run with and without a (drawn-only) push of 100 N on the base from 0.2 to 0.4 s: the
+    tile differs inside the interval and is the same pixel for pixel outside it."""
+    import dataclasses
+
+    from hwbc_cli.render.replay import PushShown
+    from hwbc_cli.render.video import Settings, Video
+
+    run = load_run(run_dir)
+    pushed = dataclasses.replace(run, pushes=(PushShown("base", (100.0, 0.0, 0.0), 0.2, 0.4),))
+    settings = Settings(width=320, height=240, fps=FPS)
+    with Video([run, pushed], tmp_path / "unused.mp4", settings) as video:
+        plain, with_push = video.tiles
+        renderer = video.renderers[run.robot]
+        during = [np.abs(plain.draw(renderer, 0.3).astype(float) - with_push.draw(renderer, 0.3)).sum()]
+        outside = [
+            np.abs(plain.draw(renderer, t).astype(float) - with_push.draw(renderer, t)).sum()
+            for t in (0.1, 0.5)
+        ]
+    # measured: ~2e4 (summed |difference| of 8-bit channels, 320x240) inside, exactly 0 outside
+    assert during[0] > 5000 and outside == [0.0, 0.0], (during, outside)
