@@ -44,11 +44,19 @@ lint: $(STAMP)  ## ruff lint + format check, mypy, import-linter contracts (the 
 
 check: lint test  ## lint + types + tests
 
-reproduce-figures: $(STAMP)  ## every paper scenario, all variants, on TORO (results/) and Talos (results/talos/), and the previews
-	$(VENV)/bin/hwbc run scenarios/ --out results --jobs 2
+# The paper's five experiments (results/, results/talos/: what `hwbc compare results --check` gates
+# on), then the experiments beyond the paper into folders of their own: pushes (issue 17) and a hand on
+# a support (results/multi_contact/; hand_on_table_no_hand falls by design, so that batch exits 1).
+PAPER := $(addprefix scenarios/,com_step.yaml com_rotation.yaml hand_step.yaml hand_trajectory.yaml hand_loads.yaml)
+reproduce-figures: $(STAMP)  ## the paper's scenarios on TORO (results/) and Talos (results/talos/), pushes, multi-contact, previews
+	$(VENV)/bin/hwbc run $(PAPER) --out results --jobs 2
 	$(VENV)/bin/hwbc compare results --format md > results/comparison.md
-	$(VENV)/bin/hwbc run scenarios/ --robot talos --out results/talos --jobs 2
+	$(VENV)/bin/hwbc run $(PAPER) --robot talos --out results/talos --jobs 2
 	$(VENV)/bin/hwbc compare results/talos --format md > results/talos/comparison.md
+	$(VENV)/bin/hwbc run scenarios/push_recovery.yaml --out results/pushes --jobs 2
+	$(VENV)/bin/hwbc run scenarios/push_recovery.yaml --robot talos --out results/pushes/talos --jobs 2
+	$(VENV)/bin/hwbc run scenarios/multi_contact/ --out results/multi_contact --jobs 2 -q || test $$? -eq 1
+	$(VENV)/bin/hwbc run scenarios/multi_contact/ --robot talos --out results/multi_contact/talos --jobs 2 -q || test $$? -eq 1
 	$(MAKE) --no-print-directory previews || echo "warning: no previews (hwbc render needs OpenGL: EGL or OSMesa)"
 	@cat results/comparison.md
 	@echo; echo "## Talos"; echo; cat results/talos/comparison.md
