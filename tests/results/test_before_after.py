@@ -174,9 +174,10 @@ def test_a_configuration_difference_is_named_and_compared_all_the_same(folders):
                  git_revision="abcdef0123456789", packages=packages)  # fmt: skip
     df = diff_csv(old, new, "--check")
     note = rows(df, "scenario").set_index("scenario").loc["com_step", "note"]
+    was = json.loads((old / "com_step" / "hro" / "run.json").read_text())["git_revision"][:7]
     assert note == (
         "configuration differs: controller.gains.K_c [1500.0, 1500.0, 3000.0] → [2000.0, 1500.0, 3000.0]; "
-        "code revision differs: 7758fe1 → abcdef0; package versions differ: numpy 2.4.6 → 9.9.9"
+        f"code revision differs: {was} → abcdef0; package versions differ: numpy 2.4.6 → 9.9.9"
     )
     others = rows(df, "scenario").query("scenario != 'com_step'")["note"]
     assert set(others) == {"same configuration, code and packages"}
