@@ -231,15 +231,9 @@ def compare(
 
 
 @dataclass(frozen=True)
-class Run:
-    """One scenario × variant run: what `hwbc run` printed of it, and its files, read on demand."""
-
-    scenario: str
-    variant: str
-    status: str  # ok | fell | interrupted | error
-    reason: str
-    folder: Path
-    joint_limits: tuple[str, ...] = ()  # joints that came within the margin of a stop
+class Run(RunRecord):
+    """One scenario × variant run: the runner's record of it (scenario, variant, status, reason,
+    folder, joint_limits: what `hwbc run` prints), and its files, read on demand."""
 
     @classmethod
     def from_record(cls, r: RunRecord) -> Run:
@@ -297,9 +291,7 @@ class Results:
 
     def records(self) -> list[RunRecord]:
         """The runs as the runner's records (what `hwbc run` prints)."""
-        return [
-            RunRecord(r.scenario, r.variant, r.status, r.reason, r.folder, r.joint_limits) for r in self.runs
-        ]
+        return list(self.runs)
 
     def keys(self) -> list[str]:
         return [f"{r.scenario}/{r.variant}" for r in self.runs]

@@ -87,10 +87,18 @@ def test_open_results_reads_the_committed_reference_folder():
     claims = res.claims
     assert len(claims) == 9 and set(claims["verdict"]) == {"held"}
     assert (claims["ratio"] >= claims["low"]).all() and (claims["ratio"] <= claims["high"]).all()
-    with pytest.raises(HwbcError, match="no time series"):
-        _ = res["com_step", "hro"].timeseries
     with pytest.raises(KeyError, match="several scenarios ran it"):
         _ = res["hro"]
+
+
+def test_a_committed_folder_has_no_time_series_and_says_so(tmp_path):
+    """As a fresh clone has it: run.json without timeseries.csv (make reproduce-figures writes them)."""
+    (tmp_path / "com_step" / "hro").mkdir(parents=True)
+    shutil.copy(ROOT / "results" / "com_step" / "hro" / "run.json", tmp_path / "com_step" / "hro")
+    run = hwbc.open_results(tmp_path)["hro"]
+    assert run.status == "ok" and run.provenance["scenario_hash"]
+    with pytest.raises(HwbcError, match="no time series"):
+        _ = run.timeseries
 
 
 def test_fresh_folders_never_collide(tmp_path):
