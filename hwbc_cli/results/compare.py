@@ -20,6 +20,7 @@ import json
 import math
 import os
 import re
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -898,16 +899,22 @@ def _present(in_old: bool, in_new: bool) -> str:
     return "both" if in_old and in_new else "old" if in_old else "new"
 
 
+def _side_by_side(
+    a: dict[Any, dict[str, Any]], b: dict[Any, dict[str, Any]], value: str
+) -> Iterator[tuple[Any, dict[str, Any] | None, dict[str, Any] | None, float, float]]:
+    """Every key of OLD (a), then those only in NEW (b): (key, old row, new row, old value, new value),
+    a missing row None and its value NaN."""
+    for key in list(a) + [k for k in b if k not in a]:
+        ra, rb = a.get(key), b.get(key)
+        yield key, ra, rb, ra[value] if ra else math.nan, rb[value] if rb else math.nan
+
+
 def _metric_diffs(old: Results, new: Results, tol: Tolerance) -> list[dict[str, Any]]:
     def keyed(res: Results) -> dict[tuple[str, str, str, str], dict[str, Any]]:
         return {(r["scenario"], r["variant"], r["quantity"], r["statistic"]): r for r in _metric_rows(res)}
 
-    a, b = keyed(old), keyed(new)
     rows = []
-    for key in list(a) + [k for k in b if k not in a]:
-        ra, rb = a.get(key), b.get(key)
-        x = ra["value"] if ra else math.nan
-        y = rb["value"] if rb else math.nan
+    for key, ra, rb, x, y in _side_by_side(keyed(old), keyed(new), "value"):
         change, rel = _change(x, y)
         notes = []
         if ra is None or rb is None:
@@ -940,12 +947,8 @@ def _claim_diffs(old: Results, new: Results) -> list[dict[str, Any]]:
             out[(r["scenario"], r["claim"], k)] = r
         return out
 
-    a, b = keyed(old), keyed(new)
     rows = []
-    for key in list(a) + [k for k in b if k not in a]:
-        ra, rb = a.get(key), b.get(key)
-        x = ra["ratio"] if ra else math.nan
-        y = rb["ratio"] if rb else math.nan
+    for key, ra, rb, x, y in _side_by_side(keyed(old), keyed(new), "ratio"):
         va, vb = (ra["verdict"] if ra else ""), (rb["verdict"] if rb else "")
         flagged = vb != "held" and va in ("held", "")
         if ra is None or rb is None:
