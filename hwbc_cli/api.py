@@ -44,6 +44,7 @@ from hwbc_cli.results.lock import check_usable
 from hwbc_cli.results.store import RunRecord, run_status
 from hwbc_cli.results.timeseries import read_timeseries
 from hwbc_cli.run.base import run_batch
+from hwbc_cli.yamlnodes import NAME_RE
 
 __all__ = ["Results", "Run", "compare", "fresh_folder", "load", "load_all", "open_results", "run"]
 RUNS_ROOT = Path("runs")  # where `hwbc run` and api.run write unless told otherwise
@@ -103,8 +104,6 @@ def new_scenario_text(name: str, template: str | Path = "com_step") -> str:
     the schema of experiment/scenario.py on top as comments, the template's text below with its name
     replaced and its claims (the paper's, about the template's experiment) commented out. Checked:
     it loads as a valid scenario."""
-    import re
-
     from hwbc_cli.experiment import scenario as schema
 
     path = Path(template)
@@ -113,7 +112,7 @@ def new_scenario_text(name: str, template: str | Path = "com_step") -> str:
     if not path.is_file():
         known = ", ".join(sorted(p.stem for p in SCENARIOS_DIR.glob("*.yaml")))
         raise HwbcError(f"--from {template}: no such scenario (scenarios: {known}; or give a file)")
-    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_-]{0,63}", name):
+    if not NAME_RE.match(name):
         raise HwbcError(
             f"{name[:40]!r}: not a simple identifier (a letter or _, then letters, digits, _ or -)"
         )

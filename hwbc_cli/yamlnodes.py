@@ -26,6 +26,9 @@ from hwbc_cli.errors import HwbcError, ScenarioError
 _PLAIN_NUMBER_RE = re.compile(r"[-+]?(\d[\d_]*\.?\d*|\.\d+)([eE][-+]?\d+)?\Z")
 _TAG = "tag:yaml.org,2002:"
 _INDEX_RE = re.compile(r"(\[\d+\])+$")
+# A name that becomes a folder or file name (a robot, a scenario, a sweep): a letter or _, then letters,
+# digits, _ or -; at most 64 characters.
+NAME_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_-]{0,63}\Z")
 T = TypeVar("T")
 D = TypeVar("D")  # a placeholder's type
 

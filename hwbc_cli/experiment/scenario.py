@@ -154,7 +154,6 @@ not a mapping, stops at its first problem).
 from __future__ import annotations
 
 import math
-import re
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
@@ -180,6 +179,7 @@ from hwbc_cli.model.supports import DEFAULT_RAMP, POINT_Q_DIAG, SupportBox, Supp
 from hwbc_cli.plant.disturbances import BASE, Disturbance, Push, StaticLoad
 from hwbc_cli.plant.params import ModelMismatch, PlantParams, Sensing, TorqueInterface
 from hwbc_cli.yamlnodes import (
+    NAME_RE,
     Limits,
     NodeReader,
     apply_overrides,
@@ -380,7 +380,6 @@ _TRAJ_KEYS = {
     ("ramped_sine", False): (("direction", "amplitude", *_SINE_TIMING), ("start", "phase_deg")),
     ("ramped_sine", True): (("axis", "amplitude_deg", *_SINE_TIMING), ("start", "phase_deg")),
 }
-_NAME_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_-]{0,63}\Z")
 T = TypeVar("T")
 D = TypeVar("D")  # a placeholder's type
 
@@ -710,7 +709,7 @@ class _Reader(NodeReader):
 
     def scenario_name(self, node: Node) -> str:
         name = self.string(node, "name")
-        if not _NAME_RE.match(name):
+        if not NAME_RE.match(name):
             self.fail(
                 node,
                 "name",

@@ -36,7 +36,6 @@ from __future__ import annotations
 
 import hashlib
 import os
-import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -46,7 +45,7 @@ from yaml.nodes import MappingNode, Node, SequenceNode
 
 from hwbc_cli.errors import ModelError
 from hwbc_cli.model.contacts import Contact, ContactSet
-from hwbc_cli.yamlnodes import NodeReader, compose_file, join
+from hwbc_cli.yamlnodes import NAME_RE, NodeReader, compose_file, join
 
 ROLES = ("hand_r", "hand_l")  # the interaction frames a scenario can address (hand_r_pos_err …)
 DEFAULT_MU = 0.4  # Table II
@@ -61,7 +60,6 @@ _TOP_KEYS = (
     "locked_joints", "torque_limits", "standing_posture", "hand_payload",
 )  # fmt: skip
 _REQUIRED = ("name", "robot_file", "scene_file", "frames", "contacts", "torque_limits")
-_NAME_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_-]{0,63}\Z")
 
 
 def robots_dir() -> Path:
@@ -156,7 +154,7 @@ def load_spec(name: str, root: Path | None = None) -> RobotSpec:
     """Parse robots/<name>/robot.yaml. An unknown robot is an error that lists the known ones."""
     root = root or robots_dir()
     path = root / name / "robot.yaml"
-    if not (_NAME_RE.match(name) and path.parent.is_dir()):
+    if not (NAME_RE.match(name) and path.parent.is_dir()):
         known = ", ".join(available_robots(root)) or "none"
         raise ModelError(f"unknown robot '{name[:40]}' (robots in {root}: {known})")
     if not path.exists():
@@ -222,7 +220,7 @@ class _SpecReader(NodeReader):
         out = []
         for name, v in self.mapping(node, "contacts", names, what="contact").items():
             p = join("contacts", name)
-            if not _NAME_RE.match(name):
+            if not NAME_RE.match(name):
                 self.fail(v, p, "a contact name is a letter or _, then letters, digits, _ or -")
             e = self.mapping(self._mark(v, p), p, ("frame", "x", "y", "mu", "f_min"), ("frame", "x", "y"))
             for k, node_k in e.items():

@@ -56,7 +56,7 @@ from hwbc_cli.control.variants import VARIANTS
 from hwbc_cli.errors import HwbcError, ScenarioError
 from hwbc_cli.experiment.scenario import Scenario, load_scenario
 from hwbc_cli.results.store import scenario_hash
-from hwbc_cli.yamlnodes import Limits, NodeReader, compose_file, join, override_path
+from hwbc_cli.yamlnodes import NAME_RE, Limits, NodeReader, compose_file, join, override_path
 
 MAX_BYTES = 1_000_000
 MAX_TASKS = 10_000  # points × variants: more is a cluster job of days, or a typo in a count
@@ -66,7 +66,6 @@ GENERATORS = ("values", "linspace", "logspace", "uniform", "loguniform", "bisect
 _TOP_KEYS = ("name", "description", "scenarios", "robots", "variants", "set", "sampling", "samples", "seed",
              "timeseries", "axes")  # fmt: skip
 _AXIS_KEYS = ("path", "name", "scale", "tolerance", *GENERATORS)
-_NAME_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_-]{0,63}\Z")
 _AXIS_NAME_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_.\[\]*-]{0,99}\Z")
 # parquet columns an axis name may not take (records.COLUMNS)
 RESERVED = ("sweep", "point_id", "scenario", "robot", "variant", "overrides", "quantity", "unit", "statistic",
@@ -216,7 +215,7 @@ class _Reader(NodeReader):
 
     def sweep_name(self, node: Node) -> str:
         name = self.string(node, "name")
-        if not _NAME_RE.match(name):
+        if not NAME_RE.match(name):
             self.fail(node, "name", f"{name[:40]!r} is not a simple identifier (a letter or _, then letters, "
                       "digits, _ or -; at most 64 characters)")  # fmt: skip
         return name
