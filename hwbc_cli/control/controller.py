@@ -1,7 +1,10 @@
 """One controller for the three variants: state in → τ out (eq. 10–17, 21).
 
-The variant is data (variants.REGISTRY); this class only wires dynamics → tasks → hierarchy →
-wrench QP. References are given per tick as a `Reference` (tasks.py). The balancing contacts are
+The variant is data (variants.REGISTRY). A tick is the pinocchio passes (dynamics.kinematics), one
+compiled call from there to the wrench QP's rows (kernels.tick_kernel: CoM coordinates, task
+wrenches, hierarchy, G, with the kernels that dynamics.compute, tasks.Tasks and
+hierarchy.task_columns call one by one), the hard stage and its check; the staged solver only when
+the hard stage fails. References are given per tick as a `Reference` (tasks.py). The balancing contacts are
 the robot's ContactSet (the soles by default, plus a scenario's support contacts: model/supports.py),
 with the scenario's mu/f_min overrides applied; the interaction task holds the robot's remaining hands.
 """
@@ -11,14 +14,14 @@ from __future__ import annotations
 import logging
 import math
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
+from functools import cached_property, partial
 from typing import Any
 
 import numpy as np
 
 from hwbc_cli.control import dynamics, kernels
-from hwbc_cli.control.hierarchy import task_columns
 from hwbc_cli.control.params import ControllerParams, for_robot
 from hwbc_cli.control.tasks import Reference, Tasks
 from hwbc_cli.control.variants import VARIANTS, get_variant
@@ -31,14 +34,19 @@ __all__ = ["Controller", "Reference", "TickResult", "compile_kernels"]
 log = logging.getLogger(__name__)
 
 
-@dataclass
+@dataclass(eq=False)
 class TickResult:
     tau: np.ndarray  # (n,) joint torques, pinocchio joint order
     F_bal: np.ndarray  # (6ψ,) commanded contact wrenches, each in its contact frame
     qp_status: str  # optimal | relaxed | failed
     relaxed: tuple[str, ...]
-    dyn: dynamics.ComDynamics
-    timing: dict[str, float] = field(default_factory=dict)  # seconds per part
+    timing: dict[str, float]  # seconds per part
+    dyn_of: Callable[[], dynamics.ComDynamics] = field(repr=False)
+
+    @cached_property
+    def dyn(self) -> dynamics.ComDynamics:
+        """The tick's dynamics in CoM coordinates (views of the tick's buffer, made on first use)."""
+        return self.dyn_of()
 
 
 class Controller:
@@ -51,7 +59,7 @@ class Controller:
         c = self.params.contact
         self.contacts = robot.contacts.with_overrides(mu=c.mu, f_min=c.f_min)
         self.hands = robot.hands
-        n, psi = robot.n, len(self.contacts)
+        n, psi, nv = robot.n, len(self.contacts), robot.model.nv
         self.tasks = Tasks(self.params, robot.mass, psi, self.hands)
         tasks = ("int", "com", "pose") if self.variant.projected else ("int", "com")
         self.qp = WrenchQP(
@@ -72,6 +80,17 @@ class Controller:
         self._last_F_bal = self.F_des.copy()
         self._failures = 0
         self._nF = 6 * psi
+        # the one-call tick (kernels.tick_kernel): its mode, layout and the workspace kept across ticks
+        v = self.variant
+        self._mode = 0 if not v.projected else (1 if v.order[0] == "int" else 2)
+        self._task_names = (v.order[0], v.order[1], "pose") if v.projected else ("int", "com")
+        self._buffer = dynamics.TickBuffer(robot, psi, 6 * len(self.hands))
+        self._views = dynamics.views(robot, self.data)
+        self._cols, self._G, self._r_sum = np.zeros((nv, 3)), np.zeros((nv, 6 * psi)), np.zeros(nv)
+        self._hand_p, self._hand_R = np.zeros((len(self.hands), 3)), np.zeros((len(self.hands), 3, 3))
+        self._no_M = np.zeros((0, 0))  # HRO never forms M
+        self._A_top = self.tick_qp.A[:nv]
+        self._last_buf = np.zeros(self._buffer.size)
 
     def scale_contact_loads(self, scales: Mapping[str, float]) -> None:
         """From the next tick on, the named contacts' f_min, f_des and f_max times s in [0, 1] (the
@@ -102,51 +121,93 @@ class Controller:
         )
 
     def tick(self, q: np.ndarray, v: np.ndarray, ref: Reference) -> TickResult:
-        """τ for the state (q, v) (pinocchio) and the references; timing: seconds per part."""
-        timing: dict[str, float] = {}
+        """τ for the state (q, v) (pinocchio) and the references; timing: seconds per part
+        (pinocchio: its passes; kernel: kernels.tick_kernel, from there to the QP's rows; qp: the
+        hard stage (qp_solve) and its check, or the staged solver when it fails)."""
         t0 = time.perf_counter()
         # A sum of finite numbers is finite (short of overflow at ~1e308): one reduction per vector.
         finite_state = math.isfinite(q.sum()) and math.isfinite(v.sum())
-        d = dynamics.compute(self.robot, self.data, q, v, timing)
+        J_com, M = dynamics.kinematics(self.robot, self.data, q, with_M=self._mode != 0)
         t1 = time.perf_counter()
-        F_int, F_c, tau_stiff, tau_damp = self.tasks.wrenches(d, ref, q, v)
-        t2 = time.perf_counter()
-        F = {"int": F_int, "com": F_c, "pose": tau_stiff, "pose_damping": tau_damp}
-        sol, tau_after, t3 = self._distribute(d, F, finite_state)
-        t4 = time.perf_counter()
-        tau, F_bal, status, relaxed = self._output(sol, tau_after)
-        t5 = time.perf_counter()
-        timing.update(
-            dynamics=t1 - t0, tasks=t2 - t1, hierarchy=t3 - t2, qp_build=self.tick_qp.t_build,
-            qp_solve=self.tick_qp.t_solve, qp=t4 - t3, tick=t5 - t0,
+        for i, role in enumerate(self.hands):
+            self._hand_p[i], self._hand_R[i] = ref.hands[role]
+        buf, off, pv, tq, tk = (
+            np.empty(self._buffer.size),
+            self._buffer.off,
+            self._views,
+            self.tick_qp,
+            self.tasks,
+        )
+        ok = kernels.tick_kernel(
+            pv.J, pv.placements(self.data), pv.frame_ids, self.robot.frame_support, J_com, pv.com, q, v,
+            ref.x_c, ref.R_c, self._hand_p, self._hand_R, ref.theta,
+            tk.hand_gains, tk.com_gains, tk.pose_gains[0], tk.pose_gains[1],
+            self._mode, self._no_M if M is None else M, pv.parent, len(self.contacts), self.params.posture_damping_reg,
+            self.g_u, tq.D, tq.z_d, tq.lo_off, tq.hi_off,
+            off, buf, self._cols, self._G, self._r_sum, self._A_top, tq.lb, tq.ub,
         )  # fmt: skip
-        return TickResult(tau=tau, F_bal=F_bal, qp_status=status, relaxed=relaxed, dyn=d, timing=timing)
-
-    def _distribute(
-        self, d: dynamics.ComDynamics, F: dict[str, np.ndarray], finite_state: bool
-    ) -> tuple[WrenchSolution | None, np.ndarray | None, float]:
-        """Hierarchy and wrench QP: (solution or None, torque added after the QP, end of the hierarchy)."""
-        nF = self._nF
-        sol: WrenchSolution | None = None
-        tau_after: np.ndarray | None = None
+        self._last_buf = buf
+        t2 = time.perf_counter()
+        tq.t_solve = 0.0
+        if not ok:
+            what = "J_θ J_θᵀ is not positive definite (HRO null space)" if self._mode == 0 else (
+                "M or J_aug M̃⁻¹ J_augᵀ is not positive definite"
+            )  # fmt: skip
+            self._complain(f"wrench QP could not be solved (LinAlgError: {what})")
+            tau, F_bal, status, relaxed = self._output(None, None)
+        elif not finite_state:  # finite (q, v) give finite QP data
+            self._complain("non-finite state")
+            tau, F_bal, status, relaxed = self._output(None, None)
+        elif (hard := self._solve_hard(buf)) == kernels.HARD_OPTIMAL:
+            tau, F_bal, status, relaxed = buf[self._buffer.tau], buf[self._buffer.F_bal], "optimal", ()
+            self._last_tau, self._last_F_bal = tau, F_bal
+        elif hard == kernels.HARD_NONFINITE:
+            self._complain("non-finite torque")
+            tau, F_bal, status, relaxed = self._output(None, None)
+        else:
+            tau, F_bal, status, relaxed = self._output(self._staged(), self._buffer.parts(buf)["tau_after"])
         t3 = time.perf_counter()
+        timing = {
+            "pinocchio": t1 - t0,
+            "kernel": t2 - t1,
+            "qp_solve": tq.t_solve,
+            "qp": t3 - t2,
+            "tick": t3 - t0,
+        }
+        dyn_of = partial(self._buffer.dynamics, buf, self.data, q.copy(), pv.parent)
+        return TickResult(
+            tau=tau, F_bal=F_bal, qp_status=status, relaxed=relaxed, timing=timing, dyn_of=dyn_of
+        )
+
+    def qp_inputs(self) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray, np.ndarray]:
+        """The last tick's wrench-QP data (copies): G, the known task columns r_k = N_k J_kᵀ F_k (eq.
+        10, keyed by task), g_u, and the torque added after the QP (HRO's −N_null τ_pose, eq. 21)."""
+        return self._G.copy(), {k: x.copy() for k, x in self._r_tasks().items()}, self.g_u.copy(), (
+            self._buffer.parts(self._last_buf)["tau_after"].copy()
+        )  # fmt: skip
+
+    def _r_tasks(self) -> dict[str, np.ndarray]:
+        return {k: self._cols[:, i] for i, k in enumerate(self._task_names)}
+
+    def _solve_hard(self, buf: np.ndarray) -> int:
+        """The fixed hard stage on the rows tick_kernel wrote; F_bal and τ into buf if it is optimal
+        (kernels.tick_finish's codes)."""
         try:
-            # r["pose"] is the whole projected posture torque (stiffness and damping part): the
-            # relaxed stage scales it as one task.
-            r, tau_after = task_columns(self.variant, d, nF, F, self.params.posture_damping_reg)
-            # J_balᵀ diag(R_1, R_1, ...) (DESIGN.md §4): contact wrenches given in the contact frames
-            G = kernels.wrench_map(d.J_t_stack[:nF], d.R_stack[: len(self.contacts)])
-            t3 = time.perf_counter()
-            if finite_state:  # finite (q, v) give finite QP data; a singular Λ raises below
-                sol = self.tick_qp.solve(G, r, self.g_u)
-            else:
-                self._complain("non-finite state")
+            return self.tick_qp.solve_prepared(self._G, self._r_sum, self._buffer.off, buf)
+        except (np.linalg.LinAlgError, RuntimeError, ValueError) as exc:  # solver abort: the staged solver
+            log.debug("hard stage failed (%s: %s)", type(exc).__name__, exc)
+            return kernels.HARD_FAILED
+
+    def _staged(self) -> WrenchSolution | None:
+        """The staged solver (wrench_qp.solver) on this tick's data, or None if even it fails."""
+        try:
+            return self.tick_qp.solve_staged(self._G.copy(), self._r_tasks(), self.g_u)
         except WrenchQPError as exc:
             self._complain(str(exc), "applying the clipped fallback torque (F_bal^d, eq. 17)")
-            sol = exc.fallback
+            return exc.fallback
         except (np.linalg.LinAlgError, RuntimeError, ValueError) as exc:  # singular Λ, solver abort
             self._complain(f"wrench QP could not be solved ({type(exc).__name__}: {exc})")
-        return sol, tau_after, t3
+            return None
 
     def _output(
         self, sol: WrenchSolution | None, tau_after: np.ndarray | None

@@ -14,9 +14,12 @@ M = Lᵀ D L of the joint-space inertia and the first six rows of T and T⁻¹ (
 kernels.mass_factor), and M is formed (crba) only when the hierarchy asks for it: HRO never does. The explicit M̃, M̃⁻¹ and g̃ that the tests
 check the identities with are in tests/reference.py.
 
-Per tick the pinocchio passes are the joint Jacobians (with the forward kinematics), the frame
-placements and the CoM Jacobian (with the CoM), then, for the hierarchical variants, crba. The
-compiled kernel reads pinocchio's storage in place (`PinocchioViews`): no per-frame Python objects.
+Per tick the pinocchio passes are (`kinematics`) the joint Jacobians with the forward kinematics
+(for the hierarchical variants: crba in the WORLD convention, which forms them on its way to M), the
+frame placements and the CoM Jacobian (with the CoM). Everything after them is one compiled call,
+kernels.tick_kernel, which reads pinocchio's storage in place (`PinocchioViews`) and writes a per-tick
+buffer that the tick's ComDynamics are views of (`TickBuffer`). `compute` is the same arithmetic for
+one configuration, as separate kernels, for readers and tests.
 """
 
 from __future__ import annotations
@@ -182,6 +185,57 @@ class ComDynamics:
         return self.H[:, :3, :3]
 
 
+def kinematics(
+    robot: Robot, data: pin.Data, q: np.ndarray, with_M: bool = False
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """The pinocchio passes every tick reads, into data: forward kinematics with the joint Jacobians,
+    the frame placements, the CoM and its Jacobian; with_M, also M. Returns (J_com, M or None).
+
+    With M it is one pass: crba in the WORLD convention computes the placements and the joint
+    Jacobians on its way (the same data.J, bit for bit, as computeJointJacobians) and M from them,
+    instead of computeJointJacobians and a LOCAL crba that runs the kinematics again (~2 µs less)."""
+    model = robot.model
+    M = None
+    if with_M:
+        M = pin.crba(model, data, q, pin.Convention.WORLD)  # also forward kinematics + joint Jacobians
+    else:
+        pin.computeJointJacobians(model, data, q)  # forward kinematics + joint Jacobians
+    pin.updateFramePlacements(model, data)
+    return pin.jacobianCenterOfMass(model, data, False), M  # uses the kinematics above; also data.com
+
+
+class TickBuffer:
+    """The layout of kernels.tick_kernel's per-tick buffer for one robot and contact set, and the
+    ComDynamics of a filled buffer (views of it, made when asked for: the runner reads them at its
+    sample rate, the controller not at all)."""
+
+    def __init__(self, robot: Robot, n_contacts: int, n_int: int) -> None:
+        self.robot, self.nv, self.k = robot, robot.model.nv, len(robot.frame_ids)
+        self.frames = tuple(robot.frame_ids)
+        self.off = kernels.tick_layout(self.nv, self.k, n_int, 6 * n_contacts)
+        self.size = int(self.off[-1])
+        o = [int(x) for x in self.off]
+        self.F_bal, self.tau = slice(o[14], o[15]), slice(o[15], o[16])
+        self._o = o
+
+    def dynamics(self, buf: np.ndarray, data: pin.Data, q: np.ndarray, parent: np.ndarray) -> ComDynamics:
+        """The ComDynamics of a filled buffer (views of it) at q (kept by the caller)."""
+        o, nv, k = self._o, self.nv, self.k
+        return ComDynamics(
+            x_c=buf[o[0] : o[1]], R_c=buf[o[1] : o[2]].reshape(3, 3), xi=buf[o[2] : o[3]],
+            T6=buf[o[3] : o[4]].reshape(6, nv), T_inv6=buf[o[4] : o[5]].reshape(6, nv), frames=self.frames,
+            H=buf[o[5] : o[6]].reshape(k, 4, 4), twists=buf[o[6] : o[7]],
+            J_stack=buf[o[7] : o[8]].reshape(6 * k, nv), J_t_stack=buf[o[8] : o[9]].reshape(6 * k, nv),
+            robot=self.robot, data=data, q=q, parent=parent,
+        )  # fmt: skip
+
+    def parts(self, buf: np.ndarray) -> dict[str, np.ndarray]:
+        """The task wrenches and torques of a filled buffer (views): F_int, F_c, τ_pose,K, τ_pose,D, τ_after."""
+        o = self._o
+        names = ("F_int", "F_c", "tau_stiff", "tau_damp", "tau_after")
+        return {name: buf[o[9 + i] : o[10 + i]] for i, name in enumerate(names)}
+
+
 def compute(
     robot: Robot, data: pin.Data, q: np.ndarray, v: np.ndarray, timing: dict[str, float] | None = None
 ) -> ComDynamics:
@@ -191,11 +245,8 @@ def compute(
     timing, if given, receives the seconds spent in pinocchio ("pinocchio") and after ("com_coords").
     """
     t0 = time.perf_counter()
-    model = robot.model
     pv = views(robot, data)
-    pin.computeJointJacobians(model, data, q)  # forward kinematics + joint Jacobians
-    pin.updateFramePlacements(model, data)
-    J_com = pin.jacobianCenterOfMass(model, data, False)  # uses the kinematics above; also data.com
+    J_com, _ = kinematics(robot, data, q)
     t1 = time.perf_counter()
     H, J, x_c, R_base, T6, T_inv6, J_t_stack, twists, xi = kernels.com_coordinates(
         pv.J, pv.placements(data), pv.frame_ids, robot.frame_support, J_com, pv.com, q, v

@@ -515,9 +515,127 @@ def qp_result(A, lb, ub, lbz, ubz, z, z_d, D, G, r_sum, tol):
     return feasible(A, lb, ub, lbz, ubz, z, z_d, tol), F_bal, Xi_F
 
 
+@kernel
+def tick_layout(nv, n_frames, n_int, nF):
+    """Offsets of the per-tick buffer of tick_kernel (one float64 array, fresh per tick, that the
+    tick's results are views of): x_c 3, R_base 9, ξ nv, T₆ 6·nv, T⁻¹₆ 6·nv, H 16·k, twists 6·k,
+    J 6k·nv, J̃ 6k·nv, F_int n_int, F_c 6, τ_pose,K n, τ_pose,D n, τ_after n, F_bal nF, τ n; the last
+    entry is the size."""
+    n = nv - 6
+    sizes = (3, 9, nv, 6 * nv, 6 * nv, 16 * n_frames, 6 * n_frames, 6 * n_frames * nv, 6 * n_frames * nv,
+             n_int, 6, n, n, n, nF, n)  # fmt: skip
+    out = np.empty(len(sizes) + 1, dtype=np.int64)
+    out[0] = 0
+    for i in range(len(sizes)):
+        out[i + 1] = out[i] + sizes[i]
+    return out
+
+
+@kernel
+def tick_kernel(
+    J_joint, oMf, fids, support, J_com, com, q, v,
+    ref_x, ref_R, hand_p, hand_R, theta_d,
+    hand_gains, com_gains, K_pose, D_pose,
+    mode, M, parent, n_c, lam,
+    g_u, D, z_d, lo_off, hi_off,
+    off, buf, cols, G, r_sum, A_top, lb, ub,
+):  # fmt: skip
+    """The tick from pinocchio's passes to the rows of the wrench QP, in one call (the ~20 kernel
+    calls and their Python glue cost more than their arithmetic): com_coordinates, the task wrenches
+    (cartesian_wrench per interaction frame and for the CoM, posture_torque_parts), the hierarchy's
+    columns (hierarchy_columns; HRO: null_space_torque and the unprojected columns), G (wrench_map),
+    Σ r_k and the QP's rows (qp_rows). The same kernels in the same order as the separate calls.
+
+    mode: 0 HRO, 1 interaction task on level 2, 2 CoM task on level 2. M: crba's M (unused by HRO).
+    n_c contacts (nF = 6 n_c balancing rows); hand_p (h, 3), hand_R (h, 3, 3): the interaction
+    frames' references. Writes buf at the offsets off (tick_layout), the task columns cols (nv, 3:
+    level 2, level 3, posture; HRO: interaction, CoM, 0), G, r_sum and the QP rows A_top, lb, ub.
+    Returns False if M or J_aug M̃⁻¹ J_augᵀ (HRO: J_θ J_θᵀ) is not positive definite."""
+    nv = q.shape[0] - 1
+    k = fids.shape[0]
+    nF = 6 * n_c
+    n_int = 6 * hand_p.shape[0]
+    H_, J_, x_c_, R_, T6_, T_inv6_, J_t_, tw_, xi_ = com_coordinates(
+        J_joint, oMf, fids, support, J_com, com, q, v
+    )
+    x_c = buf[off[0] : off[1]]
+    R_c = buf[off[1] : off[2]].reshape(3, 3)
+    xi = buf[off[2] : off[3]]
+    T6 = buf[off[3] : off[4]].reshape(6, nv)
+    T_inv6 = buf[off[4] : off[5]].reshape(6, nv)
+    H = buf[off[5] : off[6]].reshape(k, 4, 4)
+    tw = buf[off[6] : off[7]]
+    J = buf[off[7] : off[8]].reshape(6 * k, nv)
+    J_t = buf[off[8] : off[9]].reshape(6 * k, nv)
+    F_int = buf[off[9] : off[10]]
+    F_c = buf[off[10] : off[11]]
+    stiff = buf[off[11] : off[12]]
+    damp = buf[off[12] : off[13]]
+    tau_after = buf[off[13] : off[14]]
+    x_c[:] = x_c_
+    R_c[:] = R_
+    xi[:] = xi_
+    T6[:] = T6_
+    T_inv6[:] = T_inv6_
+    H[:] = H_
+    tw[:] = tw_
+    J[:] = J_
+    J_t[:] = J_t_
+    for i in range(hand_p.shape[0]):
+        f = n_c + i
+        cartesian_wrench(
+            H[f, :3, 3], H[f, :3, :3], tw[6 * f : 6 * f + 6], hand_p[i], hand_R[i], hand_gains,
+            F_int[6 * i : 6 * i + 6],
+        )  # fmt: skip
+    cartesian_wrench(x_c, R_c, xi[:6], ref_x, ref_R, com_gains, F_c)
+    s_, d_ = posture_torque_parts(q[7:], v[6:], theta_d, K_pose, D_pose)
+    stiff[:] = s_
+    damp[:] = d_
+    if mode == 0:  # HRO: N_2 = N_3 = I, the posture through N_null after the QP (eq. 21)
+        J_b = J_t[: nF + n_int]
+        t_a, ok = null_space_torque(J_b, stiff, damp, nF, nF + n_int, lam)
+        tau_after[:] = t_a
+        cols[:] = 0.0
+        cols[:, 0] = np.ascontiguousarray(J_b[nF:].T) @ F_int
+        cols[:6, 1] = F_c  # J_c = [I 0]
+        for i in range(nv):
+            r_sum[i] = cols[i, 0] + cols[i, 1]
+    else:
+        F_2, F_3 = (F_int, F_c) if mode == 1 else (F_c, F_int)
+        R, ok = hierarchy_columns(J, nF, n_int, mode == 1, T6, T_inv6, M, parent, F_2, F_3, stiff, damp, lam)
+        tau_after[:] = 0.0
+        cols[:] = R
+        for i in range(nv):
+            r_sum[i] = cols[i, 0] + cols[i, 1] + cols[i, 2]
+    G[:] = wrench_map(J_t[:nF], H[:n_c, :3, :3])
+    qp_rows(G, r_sum, g_u, D, z_d, lo_off, hi_off, A_top, lb, ub)
+    return ok
+
+
+HARD_OPTIMAL, HARD_FAILED, HARD_NONFINITE = 0, 1, 2  # tick_finish's verdicts
+
+
+@kernel
+def tick_finish(A, lb, ub, lbz, ubz, z, z_d, D, G, r_sum, tol, off, buf):
+    """After the hard stage's solution z: qp_result, then F_bal and τ = −(Ξ F)_θ + τ_after into buf
+    (tick_layout). HARD_OPTIMAL; HARD_FAILED if z is not feasible (the staged solver takes over);
+    HARD_NONFINITE if τ is not finite."""
+    ok, F_bal, Xi_F = qp_result(A, lb, ub, lbz, ubz, z, z_d, D, G, r_sum, tol)
+    buf[off[14] : off[15]] = F_bal
+    tau = buf[off[15] : off[16]]
+    tau_after = buf[off[13] : off[14]]
+    s = 0.0
+    for i in range(tau.shape[0]):
+        tau[i] = -Xi_F[6 + i] + tau_after[i]
+        s += tau[i]
+    if not ok:
+        return HARD_FAILED
+    return HARD_OPTIMAL if math.isfinite(s) else HARD_NONFINITE
+
+
 # The kernels the Python side calls (the others are compiled into them).
-ENTRY_POINTS = (com_coordinates, cartesian_wrench, posture_torque_parts, hierarchy_columns, null_space_torque,
-                wrench_map, scale_rows, qp_rows, feasible, qp_result)  # fmt: skip
+ENTRY_POINTS = (tick_layout, tick_kernel, tick_finish, com_coordinates, cartesian_wrench, posture_torque_parts,
+                hierarchy_columns, null_space_torque, wrench_map, scale_rows, qp_rows, feasible, qp_result)  # fmt: skip
 
 
 def cached() -> bool | None:

@@ -5,13 +5,13 @@ phases in order: "stand" holds the captured references, "com_step" then raises t
 by COM_STEP (the step of scenarios/com_step.yaml). Every phase is `ticks` ticks, after WARMUP ticks
 that are not counted. Per part the median and the 99th percentile are reported in µs:
 
-    pinocchio   the pinocchio calls of dynamics.compute (kinematics, joint and CoM Jacobians, frame placements)
-    com_coords  the frame placements, Jacobians and twists, T₆ and T⁻¹₆, J̃, ξ (eq. 9)
-    tasks       F_int, F_c, τ_pose
-    hierarchy   M (crba, projected variants only) and its sparse factor, the projected task
-                columns (eq. 3, 10, 21), and G
-    qp_build    the hard stage's rows and bounds
+    pinocchio   the pinocchio passes (kinematics, joint and CoM Jacobians, frame placements; crba
+                for the projected variants)
+    kernel      kernels.tick_kernel, one call from there to the QP's rows: the frame placements,
+                Jacobians and twists, T₆, T⁻¹₆, J̃, ξ (eq. 9), F_int, F_c, τ_pose, M's sparse factor,
+                the projected task columns (eq. 3, 10, 21), G, the hard stage's rows and bounds
     qp_solve    the solver (and, if the hard stage fails, every later stage)
+    qp          qp_solve and the check of its solution, F_bal and τ (eq. 17)
     tick        state in → τ out, everything above included
     loop        tick + plant step + state conversion + fall check
 
@@ -38,7 +38,7 @@ from hwbc_cli.model.robot import Robot, available_robots, load_robot
 from hwbc_cli.plant.plant import Plant
 
 PHASES = ("stand", "com_step")
-PARTS = ("pinocchio", "com_coords", "tasks", "hierarchy", "qp_build", "qp_solve", "tick", "loop")
+PARTS = ("pinocchio", "kernel", "qp_solve", "qp", "tick", "loop")
 COM_STEP = np.array([0.0, 0.0, 0.05])  # m, world frame: scenarios/com_step.yaml
 WARMUP = 200
 

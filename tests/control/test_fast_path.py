@@ -149,24 +149,15 @@ def test_fast_tick_equals_the_straightforward_formulas(robot, controllers, varia
         q[7:] += rng.uniform(-0.05, 0.05, robot.n)
         v = 0.05 * rng.normal(size=robot.model.nv)
     ref = perturbed_reference(robot, ctrl, q, seed, 0.3 if near else 1.0)
-    seen = {}
-    fixed_solve = ctrl.tick_qp.solve
-
-    def spy(G, r_tasks, g_u):
-        seen.update(G=G.copy(), r={k: x.copy() for k, x in r_tasks.items()}, g_u=g_u.copy())
-        return fixed_solve(G, r_tasks, g_u)
-
-    ctrl.tick_qp.solve = spy
-    try:
-        res = ctrl.tick(q, v, ref)
-    finally:
-        del ctrl.tick_qp.solve
+    res = ctrl.tick(q, v, ref)
+    seen_G, seen_r, seen_g_u, seen_tau_after = ctrl.qp_inputs()  # what the tick gave the wrench QP
     G, r, g_u, tau_after = reference_inputs(robot, q, v, ref, variant, ctrl.params)
-    assert rel_err(seen["G"], G) < INPUT_REL
-    assert set(seen["r"]) == set(r)
+    assert rel_err(seen_G, G) < INPUT_REL
+    assert set(seen_r) == set(r)
     for k in r:
-        assert rel_err(seen["r"][k], r[k]) < INPUT_REL, k
-    assert rel_err(seen["g_u"], g_u) < INPUT_REL
+        assert rel_err(seen_r[k], r[k]) < INPUT_REL, k
+    assert rel_err(seen_g_u, g_u) < INPUT_REL
+    assert rel_err(seen_tau_after, tau_after) < INPUT_REL
 
     problem = WrenchProblem(G=G, r_tasks=r, g_u=g_u, **ctrl._qp_consts)
     sol = solve(problem, ctrl.params.qp_backend)

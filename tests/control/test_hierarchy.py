@@ -8,7 +8,6 @@ import pytest
 from conftest import IDENTITY_REL, N_RANDOM_STATES, random_state, rel_err
 from reference import M_t_inv, null_projector_joint, projector, regularized_null_projector_joint
 
-from hwbc_cli.control import controller as controller_module
 from hwbc_cli.control import dynamics
 from hwbc_cli.control.controller import Controller, Reference
 from hwbc_cli.control.hierarchy import task_columns
@@ -185,31 +184,25 @@ def test_damping_column_vanishes_at_rest(robot, pin_data, seed, name):
     np.testing.assert_allclose(tau_reg, tau_exact, rtol=1e-14, atol=0)
 
 
-def _tick_columns(robot, monkeypatch, name, reg, q, v):
+def _tick_columns(robot, name, reg, q, v):
     """Tick a controller with posture_damping_reg = reg; return (its r, tau_after, τ, dynamics, reference)."""
     ctrl = Controller(robot, name, ControllerParams(posture_damping_reg=reg))
     ref = ctrl.capture_reference(q)
     ref = Reference(ref.x_c, ref.R_c, ref.hands, ref.theta + 0.05)  # a nonzero posture stiffness part
-    seen = {}
-
-    def spy(*args):
-        seen["r"], seen["tau_after"] = out = task_columns(*args)
-        return out
-
-    monkeypatch.setattr(controller_module, "task_columns", spy)
     res = ctrl.tick(q, v, ref)
-    return seen["r"], seen["tau_after"], res.tau, res.dyn, ref
+    _, r, _, tau_after = ctrl.qp_inputs()
+    return r, tau_after, res.tau, res.dyn, ref
 
 
 @pytest.mark.parametrize("name", list(REGISTRY))
-def test_tick_without_regularization_is_the_papers_exact_projection(robot, monkeypatch, name):
+def test_tick_without_regularization_is_the_papers_exact_projection(robot, name):
     """posture_damping_reg = 0: the tick projects the whole τ_pose = K_pose (θ − θ^d) + D_pose θ̇
     with the exact N_4 (eq. 3), or N_null (eq. 21) for HRO."""
     rng = np.random.default_rng(3)
     q = robot.q_stand.copy()
     q[7:] += rng.uniform(-0.05, 0.05, robot.n)
     v = 0.3 * rng.normal(size=robot.model.nv)
-    r, tau_after, _, d, ref = _tick_columns(robot, monkeypatch, name, 0.0, q, v)
+    r, tau_after, _, d, ref = _tick_columns(robot, name, 0.0, q, v)
     g = ControllerParams().gains
     tau_pose = g.K_pose * (q[7:] - ref.theta) + g.D_pose * v[6:]
     variant = get_variant(name)
@@ -223,18 +216,18 @@ def test_tick_without_regularization_is_the_papers_exact_projection(robot, monke
     else:
         slow = -null_projector_joint(np.vstack([J_bal, J_int])[:, 6:]) @ tau_pose
         assert rel_err(tau_after, slow) < 1e-10
-    _, _, tau_default, _, _ = _tick_columns(robot, monkeypatch, name, LAM, q, v)
-    _, _, tau_paper, _, _ = _tick_columns(robot, monkeypatch, name, 0.0, q, v)
+    _, _, tau_default, _, _ = _tick_columns(robot, name, LAM, q, v)
+    _, _, tau_paper, _, _ = _tick_columns(robot, name, 0.0, q, v)
     assert rel_err(tau_default, tau_paper) > 1e-6  # moving: the default's damping differs
 
 
 @pytest.mark.parametrize("name", list(REGISTRY))
-def test_tick_at_rest_is_unchanged_by_the_regularization(robot, monkeypatch, name):
+def test_tick_at_rest_is_unchanged_by_the_regularization(robot, name):
     """θ̇ = 0 (the whole state at rest): the default controller's τ is the paper's (λ = 0)."""
     rng = np.random.default_rng(4)
     q = robot.q_stand.copy()
     q[7:] += rng.uniform(-0.05, 0.05, robot.n)
     v = np.zeros(robot.model.nv)
-    _, _, tau_default, _, _ = _tick_columns(robot, monkeypatch, name, LAM, q, v)
-    _, _, tau_paper, _, _ = _tick_columns(robot, monkeypatch, name, 0.0, q, v)
+    _, _, tau_default, _, _ = _tick_columns(robot, name, LAM, q, v)
+    _, _, tau_paper, _, _ = _tick_columns(robot, name, 0.0, q, v)
     assert rel_err(tau_default, tau_paper) < 1e-12

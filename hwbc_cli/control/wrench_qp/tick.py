@@ -76,6 +76,27 @@ class FixedWrenchQP:
             self._dummy, self.A, self.lb, self.ub, self._lbz, self._ubz, self.z_d, self.D
         )
 
+    def solve_prepared(self, G: np.ndarray, r_sum: np.ndarray, off: np.ndarray, buf: np.ndarray) -> int:
+        """The hard stage on the rows that kernels.tick_kernel wrote (the first 6+n rows of A, lb,
+        ub) for G and Σ r_k = r_sum; F_bal and τ into the tick's buffer (kernels.tick_finish: its
+        verdict)."""
+        t1 = time.perf_counter()
+        z, _ = self._solve_hard()
+        self.t_solve = time.perf_counter() - t1
+        if z is None:
+            return kernels.HARD_FAILED
+        return int(kernels.tick_finish(
+            self.A, self.lb, self.ub, self._lbz, self._ubz, z, self.z_d, self.D, G, r_sum, FEAS_TOL, off, buf
+        ))  # fmt: skip
+
+    def solve_staged(self, G: np.ndarray, r_tasks: dict[str, np.ndarray], g_u: np.ndarray) -> WrenchSolution:
+        """Every stage from scratch (WrenchQP.solve) with this QP's current constants."""
+        t1 = time.perf_counter()
+        p = WrenchProblem(G=G, r_tasks=dict(r_tasks), g_u=np.array(g_u, float), **self.constants)
+        sol = self.qp.solve(p)
+        self.t_solve += time.perf_counter() - t1
+        return sol
+
     def solve(self, G: np.ndarray, r_tasks: dict[str, np.ndarray], g_u: np.ndarray) -> WrenchSolution:
         """As `WrenchQP.solve(WrenchProblem(G, r_tasks, g_u, **constants))`. G: (6+n, 6 psi)."""
         t0 = time.perf_counter()
@@ -101,7 +122,4 @@ class FixedWrenchQP:
                     F_bal=F_bal, tau=-Xi_F[6:], status="optimal", relaxed=(),
                     alpha=dict.fromkeys(self.qp.tasks, 1.0), eq11_residual=Xi_F[:6] - g_u,
                 )  # fmt: skip
-        p = WrenchProblem(G=G, r_tasks=dict(r_tasks), g_u=np.array(g_u, float), **self.constants)
-        sol = self.qp.solve(p)
-        self.t_solve = time.perf_counter() - t1
-        return sol
+        return self.solve_staged(G, r_tasks, g_u)
