@@ -14,9 +14,8 @@ from __future__ import annotations
 import logging
 import math
 import time
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field, replace
-from functools import cached_property, partial
+from collections.abc import Mapping
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -34,19 +33,34 @@ __all__ = ["Controller", "Reference", "TickResult", "compile_kernels"]
 log = logging.getLogger(__name__)
 
 
-@dataclass(eq=False)
 class TickResult:
-    tau: np.ndarray  # (n,) joint torques, pinocchio joint order
-    F_bal: np.ndarray  # (6ψ,) commanded contact wrenches, each in its contact frame
-    qp_status: str  # optimal | relaxed | failed
-    relaxed: tuple[str, ...]
-    timing: dict[str, float]  # seconds per part
-    dyn_of: Callable[[], dynamics.ComDynamics] = field(repr=False)
+    """One tick's output. `dyn` (the tick's dynamics in CoM coordinates) is made on first use, as
+    views of the tick's buffer: the controller never needs it, the runner at its sample rate."""
 
-    @cached_property
+    __slots__ = ("tau", "F_bal", "qp_status", "relaxed", "timing", "_source", "_dyn")
+
+    def __init__(
+        self, tau: np.ndarray, F_bal: np.ndarray, qp_status: str, relaxed: tuple[str, ...],
+        timing: dict[str, float], source: tuple[Any, ...],
+    ) -> None:  # fmt: skip
+        self.tau = tau  # (n,) joint torques, pinocchio joint order
+        self.F_bal = F_bal  # (6ψ,) commanded contact wrenches, each in its contact frame
+        self.qp_status = qp_status  # optimal | relaxed | failed
+        self.relaxed = relaxed
+        self.timing = timing  # seconds per part
+        self._source = source  # (TickBuffer, buffer, pin.Data, q, dof parents)
+        self._dyn: dynamics.ComDynamics | None = None
+
+    @property
     def dyn(self) -> dynamics.ComDynamics:
-        """The tick's dynamics in CoM coordinates (views of the tick's buffer, made on first use)."""
-        return self.dyn_of()
+        """The tick's dynamics in CoM coordinates (views of the tick's buffer)."""
+        if self._dyn is None:
+            layout, buf, data, q, parent = self._source
+            self._dyn = layout.dynamics(buf, data, q, parent)
+        return self._dyn
+
+    def __repr__(self) -> str:
+        return f"TickResult(qp_status={self.qp_status!r}, relaxed={self.relaxed!r}, tau={self.tau!r})"
 
 
 class Controller:
@@ -125,8 +139,6 @@ class Controller:
         (pinocchio: its passes; kernel: kernels.tick_kernel, from there to the QP's rows; qp: the
         hard stage (qp_solve) and its check, or the staged solver when it fails)."""
         t0 = time.perf_counter()
-        # A sum of finite numbers is finite (short of overflow at ~1e308): one reduction per vector.
-        finite_state = math.isfinite(q.sum()) and math.isfinite(v.sum())
         J_com, M = dynamics.kinematics(self.robot, self.data, q, with_M=self._mode != 0)
         t1 = time.perf_counter()
         for i, role in enumerate(self.hands):
@@ -138,7 +150,7 @@ class Controller:
             self.tick_qp,
             self.tasks,
         )
-        ok = kernels.tick_kernel(
+        verdict = kernels.tick_kernel(
             pv.J, pv.placements(self.data), pv.frame_ids, self.robot.frame_support, J_com, pv.com, q, v,
             ref.x_c, ref.R_c, self._hand_p, self._hand_R, ref.theta,
             tk.hand_gains, tk.com_gains, tk.pose_gains[0], tk.pose_gains[1],
@@ -149,13 +161,13 @@ class Controller:
         self._last_buf = buf
         t2 = time.perf_counter()
         tq.t_solve = 0.0
-        if not ok:
+        if verdict == kernels.TICK_SINGULAR:
             what = "J_θ J_θᵀ is not positive definite (HRO null space)" if self._mode == 0 else (
                 "M or J_aug M̃⁻¹ J_augᵀ is not positive definite"
             )  # fmt: skip
             self._complain(f"wrench QP could not be solved (LinAlgError: {what})")
             tau, F_bal, status, relaxed = self._output(None, None)
-        elif not finite_state:  # finite (q, v) give finite QP data
+        elif verdict == kernels.TICK_NONFINITE:
             self._complain("non-finite state")
             tau, F_bal, status, relaxed = self._output(None, None)
         elif (hard := self._solve_hard(buf)) == kernels.HARD_OPTIMAL:
@@ -174,10 +186,8 @@ class Controller:
             "qp": t3 - t2,
             "tick": t3 - t0,
         }
-        dyn_of = partial(self._buffer.dynamics, buf, self.data, q.copy(), pv.parent)
-        return TickResult(
-            tau=tau, F_bal=F_bal, qp_status=status, relaxed=relaxed, timing=timing, dyn_of=dyn_of
-        )
+        source = (self._buffer, buf, self.data, q.copy(), pv.parent)
+        return TickResult(tau, F_bal, status, relaxed, timing, source)
 
     def qp_inputs(self) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray, np.ndarray]:
         """The last tick's wrench-QP data (copies): G, the known task columns r_k = N_k J_kᵀ F_k (eq.

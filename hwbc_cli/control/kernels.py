@@ -531,6 +531,9 @@ def tick_layout(nv, n_frames, n_int, nF):
     return out
 
 
+TICK_OK, TICK_SINGULAR, TICK_NONFINITE = 0, 1, 2  # tick_kernel's verdicts
+
+
 @kernel
 def tick_kernel(
     J_joint, oMf, fids, support, J_com, com, q, v,
@@ -550,7 +553,8 @@ def tick_kernel(
     n_c contacts (nF = 6 n_c balancing rows); hand_p (h, 3), hand_R (h, 3, 3): the interaction
     frames' references. Writes buf at the offsets off (tick_layout), the task columns cols (nv, 3:
     level 2, level 3, posture; HRO: interaction, CoM, 0), G, r_sum and the QP rows A_top, lb, ub.
-    Returns False if M or J_aug M̃⁻¹ J_augᵀ (HRO: J_θ J_θᵀ) is not positive definite."""
+    Returns TICK_OK; TICK_SINGULAR if M or J_aug M̃⁻¹ J_augᵀ (HRO: J_θ J_θᵀ) is not positive
+    definite; TICK_NONFINITE if q or v is not finite (finite (q, v) give finite QP data)."""
     nv = q.shape[0] - 1
     k = fids.shape[0]
     nF = 6 * n_c
@@ -609,7 +613,14 @@ def tick_kernel(
             r_sum[i] = cols[i, 0] + cols[i, 1] + cols[i, 2]
     G[:] = wrench_map(J_t[:nF], H[:n_c, :3, :3])
     qp_rows(G, r_sum, g_u, D, z_d, lo_off, hi_off, A_top, lb, ub)
-    return ok
+    if not ok:
+        return TICK_SINGULAR
+    s = 0.0  # a sum of finite numbers is finite (short of overflow at ~1e308)
+    for i in range(q.shape[0]):
+        s += q[i]
+    for i in range(v.shape[0]):
+        s += v[i]
+    return TICK_OK if math.isfinite(s) else TICK_NONFINITE
 
 
 HARD_OPTIMAL, HARD_FAILED, HARD_NONFINITE = 0, 1, 2  # tick_finish's verdicts
