@@ -80,6 +80,35 @@ def frame_placements(oMf, fids):
 
 
 @kernel
+def _rows_times(A, B, out, add):
+    """out (+)= A B, row by row as sums of B's rows (the inner loop runs over contiguous memory); for
+    the small products of the tick, where a BLAS call costs more than its arithmetic."""
+    m, p = A.shape
+    n = B.shape[1]
+    for i in range(m):
+        o = out[i]
+        if not add:
+            for j in range(n):
+                o[j] = 0.0
+        for k in range(p):
+            a = A[i, k]
+            b = B[k]
+            for j in range(n):
+                o[j] += a * b[j]
+
+
+@kernel
+def _times_vector(A, x, out):
+    """out = A x (A's rows contiguous)."""
+    m, n = A.shape
+    for i in range(m):
+        s = 0.0
+        for j in range(n):
+            s += A[i, j] * x[j]
+        out[i] = s
+
+
+@kernel
 def com_coordinates(J_joint, oMf, fids, support, J_com, com, q, v):
     """The frame placements H (frame_placements), the frame Jacobians J (frame_jacobians), the CoM
     position x_c (a copy of com), the base orientation R_base (from q's quaternion), the first six
@@ -100,14 +129,21 @@ def com_coordinates(J_joint, oMf, fids, support, J_com, com, q, v):
     # Rows 0..2 of T⁻¹: −A_l⁻¹ [A_l A_a A_θ] with A_l⁻¹ = Rᵀ, then the A_l block → Rᵀ and the A_a
     # block → −Rᵀ A_a Rᵀ (the base angular velocity is in W: ω_b = Rᵀ ω_c).
     T_inv6 = np.zeros((6, nv))
-    top = -(Rt @ J_com)
-    top[:, :3] = Rt
-    top[:, 3:6] = np.ascontiguousarray(top[:, 3:6]) @ Rt
-    T_inv6[:3] = top
+    top = T_inv6[:3]
+    _rows_times(Rt, J_com, top, False)
+    for i in range(3):
+        for j in range(nv):
+            top[i, j] = -top[i, j]
+        a0, a1, a2 = top[i, 3], top[i, 4], top[i, 5]
+        for j in range(3):
+            top[i, j] = Rt[i, j]
+            top[i, 3 + j] = a0 * Rt[0, j] + a1 * Rt[1, j] + a2 * Rt[2, j]
     T_inv6[3:6, 3:6] = Rt
     xi = v.copy()
-    xi[:6] = T6 @ v
-    return H, J, com.copy(), R_base, T6, T_inv6, to_com_coordinates(J, T_inv6), J @ v, xi
+    _times_vector(T6, v, xi[:6])
+    twists = np.empty(J.shape[0])
+    _times_vector(J, v, twists)
+    return H, J, com.copy(), R_base, T6, T_inv6, to_com_coordinates(J, T_inv6), twists, xi
 
 
 @kernel
@@ -161,7 +197,7 @@ def to_com_coordinates(K, T_inv):
     only those rows)."""
     out = K.copy()
     out[:, :6] = 0.0
-    out += np.ascontiguousarray(K[:, :6]) @ T_inv[:6]
+    _rows_times(np.ascontiguousarray(K[:, :6]), T_inv[:6], out, True)
     return out
 
 
@@ -171,7 +207,7 @@ def from_com_coordinates_T(X, T_inv):
     (T_inv: T⁻¹ or its first six rows)."""
     out = X.copy()
     out[:6] = 0.0
-    out += T_inv[:6].T @ np.ascontiguousarray(X[:6])
+    _rows_times(np.ascontiguousarray(T_inv[:6].T), X[:6], out, True)
     return out
 
 
@@ -224,69 +260,63 @@ def cartesian_wrench(p, R, twist, p_d, R_d, gains, out):
 
 
 @kernel
-def _cholesky_columns(S, L, j0):
-    """Columns j0, j0+1, … of the lower Cholesky factor of S written into L, whose columns before j0
-    are given (they depend only on S's first j0 columns). False if S is not (numerically) positive
-    definite."""
-    m = S.shape[0]
-    for j in range(j0, m):
-        d = S[j, j]
-        for k in range(j):
-            d -= L[j, k] * L[j, k]
+def _cholesky_steps(W, j0, j1):
+    """Steps j0 … j1−1 of the right-looking Cholesky factorization S = Uᵀ U, in place on the rows of
+    W = [S B] (m rows; B: right-hand sides as extra columns; only S's upper triangle is read). After
+    all m steps W = [U U⁻ᵀ B]: the forward substitutions come with the factorization. Every update
+    runs over a row, contiguous in memory. False if S is not (numerically) positive definite."""
+    m, ncol = W.shape
+    for j in range(j0, j1):
+        d = W[j, j]
         if not d > 0.0:  # also catches NaN
             return False
-        L[j, j] = math.sqrt(d)
-        inv = 1.0 / L[j, j]
+        u = math.sqrt(d)
+        inv = 1.0 / u
+        Wj = W[j]
+        Wj[j] = u
+        for c in range(j + 1, ncol):
+            Wj[c] *= inv
         for i in range(j + 1, m):
-            s = S[i, j]
-            for k in range(j):
-                s -= L[i, k] * L[j, k]
-            L[i, j] = s * inv
+            a = Wj[i]
+            Wi = W[i]
+            for c in range(i, ncol):
+                Wi[c] -= a * Wj[c]
     return True
 
 
 @kernel
-def _cholesky_lower(S):
-    """L with S = L Lᵀ, or an empty array if S is not (numerically) positive definite."""
-    L = np.zeros(S.shape)
-    if not _cholesky_columns(S, L, 0):
-        return np.empty((0, 0))
-    return L
-
-
-@kernel
-def _solve_cholesky_rows(L, Bt, levels):
-    """Bt[c] ← L⁻ᵀ D_c L⁻¹ Bt[c] in place, D_c zeroing the entries from levels[c] on (levels[c] = m:
-    none). The right-hand sides are rows, so every inner loop runs over contiguous memory."""
-    m = L.shape[0]
-    U = L.T.copy()  # row i of U is column i of L
-    for c in range(Bt.shape[0]):
-        b = Bt[c]
-        for i in range(m):  # forward: L z = b
-            s = b[i]
-            for k in range(i):
-                s -= L[i, k] * b[k]
-            b[i] = s / L[i, i]
-        b[levels[c] :] = 0.0
-        for i in range(m - 1, -1, -1):  # backward: Lᵀ y = z
-            s = b[i]
-            for k in range(i + 1, m):
-                s -= U[i, k] * b[k]
-            b[i] = s / L[i, i]
-
-
-@kernel
-def _cholesky_regularized(S, L, reg_lo, reg_hi, lam):
-    """The Cholesky factor of S with its diagonal entries reg_lo..reg_hi−1 multiplied by 1 + lam
-    (the regularized projector of the posture damping, hierarchy.task_columns), from S's factor L:
-    the columns before reg_lo are L's. Empty if not positive definite."""
-    S_reg = S.copy()
+def _factor_pair(W, reg_lo, reg_hi, lam):
+    """W = [S B] factored in place (_cholesky_steps), and, if lam ≠ 0, the same for S with its
+    diagonal entries reg_lo … reg_hi−1 times 1 + lam (the regularized projector of the posture
+    damping): it shares the first reg_lo steps and is returned as a second array (W itself if
+    lam = 0). ok is False if either is not positive definite."""
+    m = W.shape[0]
+    diag = np.empty(max(reg_hi - reg_lo, 0))
     for i in range(reg_lo, reg_hi):
-        S_reg[i, i] *= 1.0 + lam
-    L_reg = L.copy()
-    if not _cholesky_columns(S_reg, L_reg, reg_lo):
-        return np.empty((0, 0))
-    return L_reg
+        diag[i - reg_lo] = W[i, i]
+    if not _cholesky_steps(W, 0, reg_lo if lam != 0.0 else m):
+        return W, False
+    if lam == 0.0:
+        return W, True
+    W_reg = W.copy()
+    for i in range(reg_lo, reg_hi):  # the trailing block is S's Schur complement: add lam S_ii
+        W_reg[i, i] += lam * diag[i - reg_lo]
+    ok = _cholesky_steps(W, reg_lo, m) and _cholesky_steps(W_reg, reg_lo, m)
+    return W_reg, ok
+
+
+@kernel
+def _back_substitute(W, col, level, out):
+    """out ← U⁻¹ D W[:, col], D zeroing the entries from level on, for W = [U U⁻ᵀ B] from
+    _cholesky_steps: with the forward half done by the factorization, out = S⁻¹ b restricted to the
+    leading level × level block of S (zero beyond)."""
+    out[level:] = 0.0
+    for i in range(level - 1, -1, -1):
+        Wi = W[i]
+        s = Wi[col]
+        for k in range(i + 1, level):
+            s -= Wi[k] * out[k]
+        out[i] = s / Wi[i]
 
 
 @kernel
@@ -332,8 +362,11 @@ def hierarchy_columns(J, n_bal, n_int, int_first, T6, T_inv, M, parent, F_2, F_3
     K[c_lo : c_lo + 6] = T6[:6]
     X = np.empty((nv, m + 4))  # [Kᵀ U]: the four u as columns (level 2, level 3, posture, posture damping)
     X[:, :m] = K.T
-    X[:, m] = K[m_1:m_2].T @ F_2
-    X[:, m + 1] = K[m_2:].T @ F_3
+    u = np.zeros((2, nv))  # K_2ᵀ F_2, K_3ᵀ F_3 as sums of K's rows
+    _rows_times(F_2.reshape(1, -1), K[m_1:m_2], u[0:1], True)
+    _rows_times(F_3.reshape(1, -1), K[m_2:], u[1:2], True)
+    X[:, m] = u[0]
+    X[:, m + 1] = u[1]
     X[:6, m + 2 :] = 0.0
     X[6:, m + 2] = tau_pose
     X[6:, m + 3] = tau_damp
@@ -352,21 +385,30 @@ def hierarchy_columns(J, n_bal, n_int, int_first, T6, T_inv, M, parent, F_2, F_3
         for j in range(m + 4):
             X[k, j] *= s
     C = np.ascontiguousarray(X.T) @ X  # [K M⁻¹ Kᵀ, K M⁻¹ U; Uᵀ M⁻¹ Kᵀ, ·]
-    S = np.ascontiguousarray(C[:m, :m])
-    L = _cholesky_lower(S)
-    L_reg = L if lam == 0.0 or L.shape[0] == 0 else _cholesky_regularized(S, L, reg_lo, reg_hi, lam)
-    if L_reg.shape[0] == 0:  # not positive definite: the unprojected columns, flagged (the caller raises)
+    # [S, K M⁻¹ U] with S = K M⁻¹ Kᵀ, factored with its right-hand sides (and regularized)
+    W = np.ascontiguousarray(C[:m])
+    W_reg, ok = _factor_pair(W, reg_lo, reg_hi, lam)
+    if not ok:  # not positive definite: the unprojected columns, flagged (the caller raises)
         U = np.ascontiguousarray(Ut[:3].T)
         U[:, 2] += Ut[3]
         return U, False
-    Zt = np.ascontiguousarray(C[m:, :m])  # rows (K M⁻¹ u)ᵀ
-    _solve_cholesky_rows(L, Zt[:3], np.array([m_1, m_2, m]))
+    Zt = np.zeros((4, m))  # rows (Λ_c K M⁻¹ u_c)ᵀ, Λ_c of each level's rows of J_aug (zero beyond)
+    levels = (m_1, m_2, m)
+    for c in range(3):
+        _back_substitute(W, m + c, levels[c], Zt[c])
     if lam != 0.0:
-        _solve_cholesky_rows(L_reg, Zt[3:], np.array([m]))
+        _back_substitute(W_reg, m + 3, m, Zt[3])
     Ut[2] += Ut[3]  # the posture column is linear in u: add the damping part before mapping back
     Zt[2] += Zt[3]
-    V = np.ascontiguousarray(Ut[:3].T) - K.T @ np.ascontiguousarray(Zt[:3].T)  # u − Kᵀ Λ K M⁻¹ u
-    return from_com_coordinates_T(V, T_inv), True
+    Vt = Ut[:3].copy()  # (u − Kᵀ Λ K M⁻¹ u)ᵀ, row by row
+    for c in range(3):
+        for r in range(m):
+            z = Zt[c, r]
+            Kr = K[r]
+            for j in range(nv):
+                Vt[c, j] -= z * Kr[j]
+    # T⁻ᵀ V = (Vᵀ T⁻¹)ᵀ
+    return np.ascontiguousarray(to_com_coordinates(Vt, T_inv).T), True
 
 
 @kernel
@@ -375,22 +417,31 @@ def null_space_torque(J_t, tau, tau_damp, reg_lo, reg_hi, lam):
     joint columns of the rows J_t = [J̃_bal; J̃_int] (CoM coordinates). N_null,reg has J_θ J_θᵀ + E,
     E = lam · diag(J_θ J_θᵀ) on rows reg_lo..reg_hi−1 and 0 elsewhere (lam = 0: N_null). ok is False
     if J_θ J_θᵀ is not positive definite."""
-    J_theta = np.ascontiguousarray(J_t[:, 6:])
-    S = J_theta @ J_theta.T
-    L = _cholesky_lower(S)
-    L_reg = L if lam == 0.0 or L.shape[0] == 0 else _cholesky_regularized(S, L, reg_lo, reg_hi, lam)
-    if L_reg.shape[0] == 0:  # not positive definite: flagged (the caller raises)
-        return -(tau + tau_damp), False
-    m = L.shape[0]
+    m, nj = J_t.shape[0], J_t.shape[1] - 6
+    # [J_θ; τᵀ; τ_dampᵀ] (the posture torques as extra rows): its Gram holds J_θ J_θᵀ and, in its
+    # border, J_θ τ and J_θ τ_damp (lam = 0: J_θ (τ + τ_damp) in the first border row)
+    B = np.empty((m + 2, nj))
+    B[:m] = J_t[:, 6:]
+    tau_all = tau + tau_damp
     if lam == 0.0:
-        y = (J_theta @ (tau + tau_damp)).reshape(1, m)
-        _solve_cholesky_rows(L, y, np.array([m]))
-        return J_theta.T @ y[0] - (tau + tau_damp), True
-    y = (J_theta @ tau).reshape(1, m)
-    y_d = (J_theta @ tau_damp).reshape(1, m)
-    _solve_cholesky_rows(L, y, np.array([m]))
-    _solve_cholesky_rows(L_reg, y_d, np.array([m]))
-    return J_theta.T @ (y[0] + y_d[0]) - (tau + tau_damp), True
+        B[m] = tau_all
+        B[m + 1] = 0.0
+    else:
+        B[m] = tau
+        B[m + 1] = tau_damp
+    W = np.ascontiguousarray(B[:m] @ B.T)  # [J_θ J_θᵀ, J_θ τ, J_θ τ_damp]
+    W_reg, ok = _factor_pair(W, reg_lo, reg_hi, lam)
+    if not ok:  # not positive definite: flagged (the caller raises)
+        return -tau_all, False
+    y = np.empty(m)  # (J_θ J_θᵀ)⁻¹ J_θ τ
+    _back_substitute(W, m, m, y)
+    if lam != 0.0:
+        y_d = np.empty(m)  # (J_θ J_θᵀ + E)⁻¹ J_θ τ_damp
+        _back_substitute(W_reg, m + 1, m, y_d)
+        y += y_d
+    out = -tau_all  # J_θᵀ y − τ, as a sum of J_θ's rows
+    _rows_times(y.reshape(1, -1), B[:m], out.reshape(1, -1), True)
+    return out, True
 
 
 @kernel

@@ -122,6 +122,18 @@ class DaqpWarm:
             return None, _daqp_status(flag)
         return np.asarray(x), _daqp_status(flag)
 
+    def solve_x(self, A: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray | None:
+        """As solve, the solution only (None on failure): the per-tick path, which reads no status."""
+        model = self._daqp
+        if model is None:
+            return self.solve(A, lb, ub)[0]
+        model.update(A=A, bupper=ub, blower=lb)
+        x, _, flag, _ = model.solve()
+        if flag != 1:
+            self._daqp = None
+            return None
+        return x
+
 
 def clarabel_settings() -> clarabel.DefaultSettings:
     """Clarabel settings of the wrench QP (quiet, no presolve, tight tolerances)."""

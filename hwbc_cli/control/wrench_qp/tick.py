@@ -53,6 +53,7 @@ class FixedWrenchQP:
         sense = np.zeros(m, dtype=np.int32)
         sense[:6] = DAQP_EQ
         self._daqp = DaqpWarm(sense)
+        self._is_daqp = qp.backend == "daqp"
         self.t_build = self.t_solve = 0.0
 
     def set_contact_bounds(self, F_des: np.ndarray, f_min: np.ndarray, f_max: np.ndarray) -> None:
@@ -81,7 +82,7 @@ class FixedWrenchQP:
         ub) for G and Σ r_k = r_sum; F_bal and τ into the tick's buffer (kernels.tick_finish: its
         verdict)."""
         t1 = time.perf_counter()
-        z, _ = self._solve_hard()
+        z = self._daqp.solve_x(self.A, self.lb, self.ub) if self._is_daqp else self._solve_hard()[0]
         self.t_solve = time.perf_counter() - t1
         if z is None:
             return kernels.HARD_FAILED
