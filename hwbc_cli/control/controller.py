@@ -251,6 +251,7 @@ def compile_kernels(robot: Robot | str | None = None) -> float:
     if robot is None:
         robot = available_robots()[0]
     rob = load_robot(robot) if isinstance(robot, str) else robot
+    rob.state_map.to_pin(*rob.standing_mj_state())  # the plant-side kernel (model/state.py)
     q, v = rob.q_stand.copy(), np.zeros(rob.model.nv)
     for variant in VARIANTS:
         ctrl = Controller(rob, variant)

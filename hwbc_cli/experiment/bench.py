@@ -87,8 +87,7 @@ class BenchRun:
         t0 = time.perf_counter()
         res = self.ctrl.tick(self.q, self.v, self.refs[phase])
         self.plant.step(res.tau)
-        qpos, qvel = self.plant.measured_state()
-        self.q, self.v = self.rob.state_map.to_pin(qpos, qvel)
+        self.q, self.v = self.plant.measured_pin_state()
         why = self.plant.fall_reason()
         t1 = time.perf_counter()
         self._k += 1

@@ -176,8 +176,7 @@ class _Run:
         if k % LOG_EVERY == 0:
             self._log(t, self.refs.signal(t) if t >= 0 else 0.0, ref, res)
         self.plant.step(res.tau)
-        qpos, qvel = self.plant.measured_state()  # what the controller's sensors report
-        self.q, self.v = self.robot.state_map.to_pin(qpos, qvel)
+        self.q, self.v = self.plant.measured_pin_state()  # what the controller's sensors report
         self.limits.update(round(self.plant.t, 9), self.plant.data.qpos, self.robot.state_map.qpos_idx)
         return self.plant.fall_reason()
 

@@ -8,11 +8,13 @@ and joints locked on the controller side (the neck) are simply left out.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
 import pinocchio as pin
+from numba import njit
 
 from hwbc_cli.errors import ModelError
 
@@ -21,6 +23,37 @@ from hwbc_cli.errors import ModelError
 # permutation into its one gather of qpos (StateMap.__post_init__).
 WXYZ_TO_XYZW = (1, 2, 3, 0)
 XYZW_TO_WXYZ = (3, 0, 1, 2)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", boundscheck=False)
+def _to_pin(qpos, qvel, q_take, v_take, a, d):  # pragma: no cover (compiled)
+    """StateMap.to_pin in one compiled call (called every tick, where numpy's per-call cost on
+    4- and 3-vectors was most of the time): the gathers, the quaternion normalized, and
+    v_lin = Rᵀ ṗ with R as mju_quat2Mat forms it from MuJoCo's (unnormalized) quaternion."""
+    q = np.empty(q_take.shape[0])
+    for i in range(q_take.shape[0]):
+        q[i] = qpos[q_take[i]]
+    s = math.sqrt(q[3] * q[3] + q[4] * q[4] + q[5] * q[5] + q[6] * q[6])
+    for i in range(3, 7):
+        q[i] /= s
+    v = np.empty(v_take.shape[0])
+    for i in range(v_take.shape[0]):
+        v[i] = qvel[v_take[i]]
+    w, x, y, z = qpos[a + 3], qpos[a + 4], qpos[a + 5], qpos[a + 6]
+    R = np.empty((3, 3))
+    if w == 1.0 and x == 0.0 and y == 0.0 and z == 0.0:  # mju_quat2Mat's shortcut
+        R[:] = 0.0
+        R[0, 0] = R[1, 1] = R[2, 2] = 1.0
+    else:
+        q00, q01, q02, q03 = w * w, w * x, w * y, w * z
+        q11, q12, q13, q22, q23, q33 = x * x, x * y, x * z, y * y, y * z, z * z
+        R[0, 0], R[1, 1], R[2, 2] = q00 + q11 - q22 - q33, q00 - q11 + q22 - q33, q00 - q11 - q22 + q33
+        R[0, 1], R[0, 2] = 2.0 * (q12 - q03), 2.0 * (q13 + q02)
+        R[1, 0], R[1, 2] = 2.0 * (q12 + q03), 2.0 * (q23 - q01)
+        R[2, 0], R[2, 1] = 2.0 * (q13 - q02), 2.0 * (q23 + q01)
+    for i in range(3):
+        v[i] = R[0, i] * qvel[d] + R[1, i] * qvel[d + 1] + R[2, i] * qvel[d + 2]
+    return q, v
 
 
 def quat_wxyz_to_xyzw(quat_wxyz: np.ndarray) -> np.ndarray:
@@ -103,14 +136,9 @@ class StateMap:
         return S
 
     def to_pin(self, qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """MuJoCo (qpos, qvel) → pinocchio (q, v)."""
-        d = self.free_dof
-        q = qpos[self._q_take]  # (p, quat xyzw, joints) in one gather
-        q[3:7] /= np.linalg.norm(q[3:7])
-        v = qvel[self._v_take]
-        R = self.base_rotation(qpos)
-        v[:3] = R.T @ qvel[d : d + 3]
-        return q, v
+        """MuJoCo (qpos, qvel) → pinocchio (q, v) (new arrays)."""
+        # (p, quat xyzw, joints) in one gather, the quaternion normalized; v_lin = Rᵀ ṗ
+        return _to_pin(qpos, qvel, self._q_take, self._v_take, self.free_qpos, self.free_dof)
 
     def to_mj(self, q: np.ndarray, v: np.ndarray, qpos: np.ndarray, qvel: np.ndarray) -> None:
         """Write pinocchio (q, v) into MuJoCo qpos/qvel in place (locked joints untouched)."""

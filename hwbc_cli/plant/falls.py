@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -27,25 +28,31 @@ class FallCheck:
         self._contacts = contacts
         self._cos_tilt_max = math.cos(limits.base_tilt)
         self.com_z0 = 0.0
+        self._views: tuple[Any, ...] | None = None  # (data, its subtree_com, qpos, site_xpos)
 
     def start(self, data: mujoco.MjData) -> None:
         """The CoM height that com_drop is measured from."""
         self.com_z0 = float(data.subtree_com[0][2])
 
     def reason(self, d: mujoco.MjData) -> str | None:
-        """Called every tick: plain float arithmetic."""
-        drop = self.com_z0 - float(d.subtree_com[0, 2])
+        """Called every tick: plain float arithmetic on views of d's arrays (made once per MjData:
+        each attribute access of the bindings makes a new numpy view)."""
+        views = self._views
+        if views is None or views[0] is not d:
+            views = self._views = (d, d.subtree_com, d.qpos, d.site_xpos)
+        _, subtree_com, qpos, site_xpos = views
+        drop = self.com_z0 - float(subtree_com[0, 2])
         if drop > self.limits.com_drop:
             return f"CoM dropped {drop:.3f} m"
         a = self._free_qpos
-        w, x, y, z = (float(c) for c in d.qpos[a + 3 : a + 7])
+        w, x, y, z = qpos[a + 3 : a + 7].tolist()
         cos_tilt = 1.0 - 2.0 * (x * x + y * y) / (w * w + x * x + y * y + z * z)  # R[2, 2] of the base
         if not math.isfinite(cos_tilt) or cos_tilt < self._cos_tilt_max:
             if not np.all(np.isfinite(d.qpos)):
                 return "simulation diverged (non-finite state)"
             return f"base tilted {math.degrees(math.acos(max(-1.0, min(1.0, cos_tilt)))):.1f} deg"
         for name, site in self._contacts:
-            z_site = float(d.site_xpos[site, 2])
+            z_site = float(site_xpos[site, 2])
             if z_site > self.limits.contact_lift:
                 return f"contact {name} lifted {z_site:.3f} m"
         if not math.isfinite(drop):

@@ -7,6 +7,7 @@ The controller never reads this module's data except through the state mapping (
 from __future__ import annotations
 
 import copy
+import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -67,6 +68,7 @@ class Plant:
         floor = [(c.name, s) for c, s in zip(self.contacts, sites, strict=True) if c.floor]
         self.falls = FallCheck(fall_limits or FallLimits(), robot.state_map.free_qpos, floor)
         self._torque = TorqueChannel(plant.torque, len(dofs), control_dt)
+        self._tau_shape = (len(robot.state_map.act_idx),)
         self._sensor = Sensor(plant.sensing, robot.state_map)
         self._t0 = 0.0
 
@@ -90,12 +92,20 @@ class Plant:
         """(qpos, qvel) as the controller's sensors report it (plant.sensing; the true state if off)."""
         return self._sensor(self.data.qpos.copy(), self.data.qvel.copy())
 
+    def measured_pin_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """measured_state in pinocchio's (q, v) (new arrays): the control loop's read, without the
+        copies of qpos and qvel when the sensors are ideal (to_pin gathers into new arrays anyway)."""
+        d = self.data
+        qpos, qvel = (d.qpos, d.qvel) if not self._sensor.p.active else self.measured_state()
+        return self.robot.state_map.to_pin(qpos, qvel)
+
     def step(self, tau: np.ndarray) -> None:
         """Apply joint torques (pinocchio joint order) for one control period.
 
         A non-finite torque never reaches MuJoCo: SimulationError, and the plant is left untouched."""
         tau = np.asarray(tau, dtype=float)
-        if tau.shape != (len(self.robot.state_map.act_idx),) or not np.all(np.isfinite(tau)):
+        # a sum of finite numbers is finite (short of overflow): one reduction instead of two
+        if tau.shape != self._tau_shape or not math.isfinite(tau.sum()):
             bad = [
                 j for j, x in zip(self.robot.joint_names, np.ravel(tau), strict=False) if not np.isfinite(x)
             ]
@@ -104,10 +114,11 @@ class Plant:
                 + (f"non-finite for {', '.join(bad)}" if bad else f"shape {tau.shape}")
             )
         self.data.ctrl[self.robot.state_map.act_idx] = self._torque(tau)
-        self.data.xfrc_applied[:] = 0.0
-        t = self.t
-        for apply in self._apply:
-            apply(self.data, t)
+        if self._apply:  # loads and pushes add to xfrc_applied; nothing else writes it
+            self.data.xfrc_applied[:] = 0.0
+            t = self.t
+            for apply in self._apply:
+                apply(self.data, t)
         for _ in range(self.substeps):
             mujoco.mj_step(self.model, self.data)
 
