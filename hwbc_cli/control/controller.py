@@ -103,7 +103,6 @@ class Controller:
         self._cols, self._G, self._r_sum = np.zeros((nv, 3)), np.zeros((nv, 6 * psi)), np.zeros(nv)
         self._hand_p, self._hand_R = np.zeros((len(self.hands), 3)), np.zeros((len(self.hands), 3, 3))
         self._no_M = np.zeros((0, 0))  # HRO never forms M
-        self._A_top = self.tick_qp.A[:nv]
         self._last_buf = np.zeros(self._buffer.size)
 
     def scale_contact_loads(self, scales: Mapping[str, float]) -> None:
@@ -156,7 +155,7 @@ class Controller:
             tk.hand_gains, tk.com_gains, tk.pose_gains[0], tk.pose_gains[1],
             self._mode, self._no_M if M is None else M, pv.parent, len(self.contacts), self.params.posture_damping_reg,
             self.g_u, tq.D, tq.z_d, tq.lo_off, tq.hi_off,
-            off, buf, self._cols, self._G, self._r_sum, self._A_top, tq.lb, tq.ub,
+            off, buf, self._cols, self._G, self._r_sum, tq.A, tq.lb, tq.ub, tq.act, tq.z,
         )  # fmt: skip
         self._last_buf = buf
         t2 = time.perf_counter()
@@ -167,6 +166,9 @@ class Controller:
             )  # fmt: skip
             self._complain(f"wrench QP could not be solved (LinAlgError: {what})")
             tau, F_bal, status, relaxed = self._output(None, None)
+        elif verdict == kernels.TICK_SOLVED:  # the previous tick's active set is this one's optimum
+            tau, F_bal, status, relaxed = buf[self._buffer.tau], buf[self._buffer.F_bal], "optimal", ()
+            self._last_tau, self._last_F_bal = tau, F_bal
         elif verdict == kernels.TICK_NONFINITE:
             self._complain("non-finite state")
             tau, F_bal, status, relaxed = self._output(None, None)

@@ -566,6 +566,125 @@ def qp_result(A, lb, ub, lbz, ubz, z, z_d, D, G, r_sum, tol):
     return feasible(A, lb, ub, lbz, ubz, z, z_d, tol), F_bal, Xi_F
 
 
+# Active-set codes (FixedWrenchQP.act): row · 4 + kind, kind 0 an equality, 1 the row's upper bound,
+# 2 its lower bound; act[0] is the number of codes that follow.
+ACTIVE_EQ, ACTIVE_UPPER, ACTIVE_LOWER = 0, 1, 2
+# The hard stage on a guessed active set is accepted when its KKT conditions hold to these: every row
+# within its bounds to GUESS_PRIMAL_TOL (rows have unit ∞-norm; DAQP's primal tolerance, backends.py)
+# and every multiplier's sign to GUESS_DUAL_TOL · max(1, |y|∞) (DAQP's dual tolerance).
+GUESS_PRIMAL_TOL, GUESS_DUAL_TOL = 1e-9, 1e-12
+
+
+@kernel
+def active_set_from_duals(lam, n_eq, act):
+    """act (the codes above) from a solver's multipliers of the rows: the first n_eq rows are
+    equalities, every other row with lam > 0 is at its upper bound, lam < 0 at its lower one
+    (DAQP's convention)."""
+    t = 0
+    for i in range(lam.shape[0]):
+        if i < n_eq:
+            act[1 + t] = 4 * i + ACTIVE_EQ
+        elif lam[i] > 0.0:
+            act[1 + t] = 4 * i + ACTIVE_UPPER
+        elif lam[i] < 0.0:
+            act[1 + t] = 4 * i + ACTIVE_LOWER
+        else:
+            continue
+        t += 1
+    act[0] = t
+
+
+@kernel
+def _minus_rows_times(A, act, y, z):
+    """z = −Nᵀ y for the active rows N of A (act's codes)."""
+    for j in range(z.shape[0]):
+        z[j] = 0.0
+    for t in range(act[0]):
+        At = A[act[1 + t] // 4]
+        for j in range(z.shape[0]):
+            z[j] -= y[t] * At[j]
+
+
+@kernel
+def _solve_factored(W, q, rhs, out):
+    """out = S⁻¹ rhs for S = Uᵀ U factored by _cholesky_steps (U: W's first q columns)."""
+    for i in range(q):  # Uᵀ w = rhs
+        s = rhs[i]
+        for k in range(i):
+            s -= W[k, i] * out[k]
+        out[i] = s / W[i, i]
+    for i in range(q - 1, -1, -1):  # U x = w
+        s = out[i]
+        for k in range(i + 1, q):
+            s -= W[i, k] * out[k]
+        out[i] = s / W[i, i]
+
+
+@kernel
+def qp_on_active_set(A, lb, ub, act, z):
+    """min ½|z|² s.t. lb ≤ A z ≤ ub (the scaled hard stage, FixedWrenchQP) solved on a guessed active
+    set act, usually the previous tick's: the active rows N as equalities N z = b give z = −Nᵀ y,
+    y = −(N Nᵀ)⁻¹ b (one Cholesky factor of a q × q matrix, q ≤ 12, and one step of iterative
+    refinement). The guess is the optimum iff
+    the KKT conditions hold: every row within its bounds and every multiplier of the right sign
+    (y ≥ 0 at an upper bound, ≤ 0 at a lower one; stationarity holds by construction). The QP is
+    strictly convex, so that optimum is the one any solver finds, to round-off. Writes z; False if
+    the guess is not the optimum (or N Nᵀ is singular): the caller solves the QP."""
+    q = act[0]
+    m, nx = A.shape
+    if q <= 0 or q > nx:
+        return False
+    W = np.empty((q, q + 1))  # [N Nᵀ, b]
+    for t in range(q):
+        r = act[1 + t] // 4
+        W[t, q] = lb[r] if act[1 + t] % 4 == ACTIVE_LOWER else ub[r]
+        At = A[r]
+        for u in range(t, q):
+            Au = A[act[1 + u] // 4]
+            s = 0.0
+            for j in range(nx):
+                s += At[j] * Au[j]
+            W[t, u] = s
+    if not _cholesky_steps(W, 0, q):
+        return False
+    y = np.empty(q)
+    _back_substitute(W, q, q, y)  # (N Nᵀ)⁻¹ b
+    for t in range(q):
+        y[t] = -y[t]
+    _minus_rows_times(A, act, y, z)  # z = −Nᵀ y
+    # One step of iterative refinement: the normal equations square N's condition number (N Nᵀ
+    # reaches 1e7 when the active rows pin every variable), which left the active rows' residual at
+    # ~1e-11 instead of DAQP's 1e-13. With res = b − N z: y ← y − (N Nᵀ)⁻¹ res, z ← z + Nᵀ (N Nᵀ)⁻¹ res.
+    res, d = np.empty(q), np.empty(q)
+    for t in range(q):
+        r = act[1 + t] // 4
+        a = lb[r] if act[1 + t] % 4 == ACTIVE_LOWER else ub[r]
+        At = A[r]
+        for j in range(nx):
+            a -= At[j] * z[j]
+        res[t] = a
+    _solve_factored(W, q, res, d)
+    for t in range(q):
+        y[t] -= d[t]
+    _minus_rows_times(A, act, y, z)
+    y_max = 1.0
+    for t in range(q):
+        y_max = max(y_max, abs(y[t]))
+    tol_d = GUESS_DUAL_TOL * y_max
+    for t in range(q):
+        kind = act[1 + t] % 4
+        if (kind == ACTIVE_UPPER and y[t] < -tol_d) or (kind == ACTIVE_LOWER and y[t] > tol_d):
+            return False
+    for i in range(m):
+        a = 0.0
+        Ai = A[i]
+        for j in range(nx):
+            a += Ai[j] * z[j]
+        if not (lb[i] - a <= GUESS_PRIMAL_TOL and a - ub[i] <= GUESS_PRIMAL_TOL):  # NaN fails too
+            return False
+    return True
+
+
 @kernel
 def tick_layout(nv, n_frames, n_int, nF):
     """Offsets of the per-tick buffer of tick_kernel (one float64 array, fresh per tick, that the
@@ -582,7 +701,7 @@ def tick_layout(nv, n_frames, n_int, nF):
     return out
 
 
-TICK_OK, TICK_SINGULAR, TICK_NONFINITE = 0, 1, 2  # tick_kernel's verdicts
+TICK_OK, TICK_SINGULAR, TICK_NONFINITE, TICK_SOLVED = 0, 1, 2, 3  # tick_kernel's verdicts
 
 
 @kernel
@@ -592,7 +711,7 @@ def tick_kernel(
     hand_gains, com_gains, K_pose, D_pose,
     mode, M, parent, n_c, lam,
     g_u, D, z_d, lo_off, hi_off,
-    off, buf, cols, G, r_sum, A_top, lb, ub,
+    off, buf, cols, G, r_sum, A, lb, ub, act, z,
 ):  # fmt: skip
     """The tick from pinocchio's passes to the rows of the wrench QP, in one call (the ~20 kernel
     calls and their Python glue cost more than their arithmetic): com_coordinates, the task wrenches
@@ -604,8 +723,12 @@ def tick_kernel(
     n_c contacts (nF = 6 n_c balancing rows); hand_p (h, 3), hand_R (h, 3, 3): the interaction
     frames' references. Writes buf at the offsets off (tick_layout), the task columns cols (nv, 3:
     level 2, level 3, posture; HRO: interaction, CoM, 0), G, r_sum and the QP rows A_top, lb, ub.
-    Returns TICK_OK; TICK_SINGULAR if M or J_aug M̃⁻¹ J_augᵀ (HRO: J_θ J_θᵀ) is not positive
-    definite; TICK_NONFINITE if q or v is not finite (finite (q, v) give finite QP data)."""
+    Then the hard stage on the previous tick's active set act (qp_on_active_set, into z): if that
+    is the optimum, F_bal and τ go into buf as tick_finish writes them and the QP is done.
+
+    Returns TICK_SOLVED (F_bal, τ in buf), TICK_OK (the QP's rows are ready for the solver),
+    TICK_SINGULAR if M or J_aug M̃⁻¹ J_augᵀ (HRO: J_θ J_θᵀ) is not positive definite,
+    TICK_NONFINITE if q or v is not finite (finite (q, v) give finite QP data)."""
     nv = q.shape[0] - 1
     k = fids.shape[0]
     nF = 6 * n_c
@@ -663,7 +786,7 @@ def tick_kernel(
         for i in range(nv):
             r_sum[i] = cols[i, 0] + cols[i, 1] + cols[i, 2]
     G[:] = wrench_map(J_t[:nF], H[:n_c, :3, :3])
-    qp_rows(G, r_sum, g_u, D, z_d, lo_off, hi_off, A_top, lb, ub)
+    qp_rows(G, r_sum, g_u, D, z_d, lo_off, hi_off, A[:nv], lb, ub)
     if not ok:
         return TICK_SINGULAR
     s = 0.0  # a sum of finite numbers is finite (short of overflow at ~1e308)
@@ -671,7 +794,11 @@ def tick_kernel(
         s += q[i]
     for i in range(v.shape[0]):
         s += v[i]
-    return TICK_OK if math.isfinite(s) else TICK_NONFINITE
+    if not math.isfinite(s):
+        return TICK_NONFINITE
+    if qp_on_active_set(A, lb, ub, act, z) and _write_solution(z, z_d, D, G, r_sum, off, buf):
+        return TICK_SOLVED
+    return TICK_OK
 
 
 HARD_OPTIMAL, HARD_FAILED, HARD_NONFINITE = 0, 1, 2  # tick_finish's verdicts
@@ -682,7 +809,17 @@ def tick_finish(A, lb, ub, lbz, ubz, z, z_d, D, G, r_sum, tol, off, buf):
     """After the hard stage's solution z: qp_result, then F_bal and τ = −(Ξ F)_θ + τ_after into buf
     (tick_layout). HARD_OPTIMAL; HARD_FAILED if z is not feasible (the staged solver takes over);
     HARD_NONFINITE if τ is not finite."""
-    ok, F_bal, Xi_F = qp_result(A, lb, ub, lbz, ubz, z, z_d, D, G, r_sum, tol)
+    if not feasible(A, lb, ub, lbz, ubz, z, z_d, tol):
+        return HARD_FAILED
+    return HARD_OPTIMAL if _write_solution(z, z_d, D, G, r_sum, off, buf) else HARD_NONFINITE
+
+
+@kernel
+def _write_solution(z, z_d, D, G, r_sum, off, buf):
+    """F_bal = (z + z_d) / D and τ = −(G F_bal + Σ r_k)_θ + τ_after into buf (tick_layout), as
+    qp_result maps them; False if τ is not finite."""
+    F_bal = (z + z_d) / D
+    Xi_F = G @ F_bal + r_sum
     buf[off[14] : off[15]] = F_bal
     tau = buf[off[15] : off[16]]
     tau_after = buf[off[13] : off[14]]
@@ -690,13 +827,11 @@ def tick_finish(A, lb, ub, lbz, ubz, z, z_d, D, G, r_sum, tol, off, buf):
     for i in range(tau.shape[0]):
         tau[i] = -Xi_F[6 + i] + tau_after[i]
         s += tau[i]
-    if not ok:
-        return HARD_FAILED
-    return HARD_OPTIMAL if math.isfinite(s) else HARD_NONFINITE
+    return math.isfinite(s)
 
 
 # The kernels the Python side calls (the others are compiled into them).
-ENTRY_POINTS = (tick_layout, tick_kernel, tick_finish, com_coordinates, cartesian_wrench, posture_torque_parts,
+ENTRY_POINTS = (tick_layout, tick_kernel, tick_finish, active_set_from_duals, com_coordinates, cartesian_wrench, posture_torque_parts,
                 hierarchy_columns, null_space_torque, wrench_map, scale_rows, qp_rows, feasible, qp_result)  # fmt: skip
 
 

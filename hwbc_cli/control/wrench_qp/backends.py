@@ -107,6 +107,7 @@ class DaqpWarm:
     def __init__(self, sense: np.ndarray) -> None:
         self._sense = sense
         self._daqp: daqp.Model | None = None
+        self.lam = np.zeros(len(sense))  # the last optimal solve's multipliers of the rows
 
     def solve(self, A: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> Solved:
         if self._daqp is None:
@@ -116,10 +117,11 @@ class DaqpWarm:
             self._daqp.settings = DAQP_SETTINGS
         else:  # keeps the previous active set: the warm start
             self._daqp.update(A=A, bupper=ub, blower=lb)
-        x, _, flag, _ = self._daqp.solve()
+        x, _, flag, info = self._daqp.solve()
         if flag != 1:
             self._daqp = None  # start the next tick cold
             return None, _daqp_status(flag)
+        self.lam = info["lam"]
         return np.asarray(x), _daqp_status(flag)
 
     def solve_x(self, A: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray | None:
@@ -128,10 +130,11 @@ class DaqpWarm:
         if model is None:
             return self.solve(A, lb, ub)[0]
         model.update(A=A, bupper=ub, blower=lb)
-        x, _, flag, _ = model.solve()
+        x, _, flag, info = model.solve()
         if flag != 1:
             self._daqp = None
             return None
+        self.lam = info["lam"]
         return x
 
 

@@ -54,6 +54,10 @@ class FixedWrenchQP:
         sense[:6] = DAQP_EQ
         self._daqp = DaqpWarm(sense)
         self._is_daqp = qp.backend == "daqp"
+        # the active set of the last hard stage DAQP solved (kernels.active_set_from_duals), which
+        # the next tick tries first (kernels.qp_on_active_set); empty for the other backends
+        self.act = np.zeros(m + 1, dtype=np.int64)
+        self.z = np.zeros(nx)  # that try's solution
         self.t_build = self.t_solve = 0.0
 
     def set_contact_bounds(self, F_des: np.ndarray, f_min: np.ndarray, f_max: np.ndarray) -> None:
@@ -86,9 +90,12 @@ class FixedWrenchQP:
         self.t_solve = time.perf_counter() - t1
         if z is None:
             return kernels.HARD_FAILED
-        return int(kernels.tick_finish(
+        verdict = int(kernels.tick_finish(
             self.A, self.lb, self.ub, self._lbz, self._ubz, z, self.z_d, self.D, G, r_sum, FEAS_TOL, off, buf
         ))  # fmt: skip
+        if self._is_daqp and verdict == kernels.HARD_OPTIMAL:
+            kernels.active_set_from_duals(self._daqp.lam, 6, self.act)
+        return verdict
 
     def solve_staged(self, G: np.ndarray, r_tasks: dict[str, np.ndarray], g_u: np.ndarray) -> WrenchSolution:
         """Every stage from scratch (WrenchQP.solve) with this QP's current constants."""
