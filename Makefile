@@ -61,11 +61,9 @@ reproduce-figures: $(STAMP)  ## the paper's scenarios on TORO (results/) and Tal
 	@cat results/comparison.md
 	@echo; echo "## Talos"; echo; cat results/talos/comparison.md
 
-previews: $(STAMP)  ## the README's animated previews (results/*/preview.gif) from the time series of make reproduce-figures
-	for s in com_step hand_step hand_loads; do \
-	  $(VENV)/bin/hwbc render results/$$s --out results/$$s/preview.gif --size 320x240 --fps 10 --no-contacts || exit 1; done
-	for s in com_rotation hand_trajectory; do \
-	  $(VENV)/bin/hwbc render results/$$s --out results/$$s/preview.gif --size 320x240 --fps 10 --speed 2 --no-contacts || exit 1; done
+previews: $(STAMP)  ## the README's animated previews (results/*/preview.gif) from the time series of make reproduce-figures, two at a time
+	printf '%s\n' "com_step 1" "hand_step 1" "hand_loads 1" "com_rotation 2" "hand_trajectory 2" | xargs -P 2 -L 1 \
+	  sh -c '$(VENV)/bin/hwbc render results/$$0 --out results/$$0/preview.gif --size 320x240 --fps 10 --speed $$1 --no-contacts'
 
 # The shipped sweeps (sweeps/*.yaml) into results/sweeps/<name>/ (parquet, report.md, figures); a few
 # minutes each on 2 cores. Finished points are kept: delete a folder to redo it (a new code revision

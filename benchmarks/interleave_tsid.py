@@ -4,7 +4,7 @@
 25 joints with bounds, nv 31), both at a standing state in a tight loop (no plant step between ticks, so both
 keep warm caches). Prints per-round medians and the median of the per-round ratios.
 Needs a venv with both tsid and the project installed (the project path on sys.path or installed -e).
-Usage: interleave_tsid.py [ROUNDS] [TICKS_PER_ROUND]
+Usage: interleave_tsid.py [ROUNDS] [TICKS_PER_ROUND] [--talos]   (--talos: hwbc on Talos, 27 joints, against TSID on that joint set)
 
 A copy of ../shared/peers/interleave.py (issue 19) that also times com_over_int; run it from
 ../shared/peers (it imports common and bench_tsid_talos from there) or with that folder on PYTHONPATH:
@@ -45,10 +45,30 @@ compile_kernels = _find(
     ],
 )
 
-rounds = int(sys.argv[1]) if len(sys.argv) > 1 else 20
-n = int(sys.argv[2]) if len(sys.argv) > 2 else 500
+args = [a for a in sys.argv[1:] if not a.startswith("--")]
+rounds = int(args[0]) if len(args) > 0 else 20
+n = int(args[1]) if len(args) > 1 else 500
+# --talos: hwbc on its Talos (27 joints, nv 33: torso yaw, 2 x 7 arm, 2 x 6 leg; robots/talos) against
+# TSID on the same joint set (torso pitch, head, grippers locked), instead of TORO against Talos r25.
+talos = "--talos" in sys.argv
 compile_kernels()
-rob = load_robot("toro")
+rob = load_robot("talos" if talos else "toro")
+if talos:
+    _locked = common._locked_joint_names
+
+    def _hwbc_set(variant):
+        if variant != "hwbc27":
+            return _locked(variant)
+        return (
+            _locked("r32")
+            + [f"gripper_{s}_joint" for s in ("left", "right")]
+            + ["head_1_joint", "head_2_joint", "torso_2_joint"]
+        )
+
+    common._locked_joint_names = _hwbc_set
+    import bench_tsid_talos
+
+    bench_tsid_talos.common._locked_joint_names = _hwbc_set
 out = {}
 for variant in ("int_over_com", "hro", "com_over_int"):
     ctrl = Controller(rob, variant)
@@ -56,7 +76,8 @@ for variant in ("int_over_com", "hro", "com_over_int"):
     q, v = rob.state_map.to_pin(qpos, qvel)
     ref = ctrl.capture_reference(q)
     out[variant] = (ctrl, q, v, ref)
-ts = TalosTSID("r25", True)
+ts = TalosTSID("hwbc27" if talos else "r25", True)
+print(f"hwbc: {rob.spec.name} (nv {rob.model.nv}); TSID: Talos nv {ts.model.nv}")
 time_standing(ts, 200)
 
 
@@ -83,7 +104,7 @@ for r in range(rounds):
         med[v].append(hm)
         ratios[v].append(hm / tm)
 print(
-    f"TSID r25+bounds tick: median of round medians {statistics.median(tmed):.1f} us (range {min(tmed):.0f}-{max(tmed):.0f})"
+    f"TSID {ts.variant}+bounds tick: median of round medians {statistics.median(tmed):.1f} us (range {min(tmed):.0f}-{max(tmed):.0f})"
 )
 for v in out:
     print(
