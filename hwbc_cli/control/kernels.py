@@ -51,7 +51,16 @@ def frame_jacobians(J_joint, H, support):
     joint Jacobians J_joint (6, nv) in the world frame (spatial velocity at W's origin, after
     computeJointJacobians), on each frame's supporting columns: v_p = v_O + ω × p = v_O − p × ω."""
     k, nv = support.shape
-    J = np.zeros((6 * k, nv))
+    J = np.empty((6 * k, nv))
+    _frame_jacobians_into(J_joint, H, support, J)
+    return J
+
+
+@kernel
+def _frame_jacobians_into(J_joint, H, support, J):
+    """frame_jacobians into J."""
+    k, nv = support.shape
+    J[:] = 0.0
     for f in range(k):
         p0, p1, p2 = H[f, 0, 3], H[f, 1, 3], H[f, 2, 3]
         r = 6 * f
@@ -62,21 +71,26 @@ def frame_jacobians(J_joint, H, support):
                 J[r + 1, c] = J_joint[1, c] - (p2 * w0 - p0 * w2)
                 J[r + 2, c] = J_joint[2, c] - (p0 * w1 - p1 * w0)
                 J[r + 3, c], J[r + 4, c], J[r + 5, c] = w0, w1, w2
-    return J
 
 
 @kernel
 def frame_placements(oMf, fids):
     """H (k, 4, 4) of the frames fids from oMf (nframes, 12): pinocchio's data.oMf as stored, per frame
     the rotation column by column, then the translation (dynamics.PinocchioViews)."""
-    k = fids.shape[0]
-    H = np.zeros((k, 4, 4))
-    for f in range(k):
+    H = np.empty((fids.shape[0], 4, 4))
+    _frame_placements_into(oMf, fids, H)
+    return H
+
+
+@kernel
+def _frame_placements_into(oMf, fids, H):
+    """frame_placements into H."""
+    H[:] = 0.0
+    for f in range(fids.shape[0]):
         row = oMf[fids[f]]
         for i in range(3):
             H[f, i, 0], H[f, i, 1], H[f, i, 2], H[f, i, 3] = row[i], row[i + 3], row[i + 6], row[9 + i]
         H[f, 3, 3] = 1.0
-    return H
 
 
 @kernel
@@ -118,17 +132,32 @@ def com_coordinates(J_joint, oMf, fids, support, J_com, com, q, v):
     with the base translation, and pinocchio's v_lin is in the base frame, so A_l⁻¹ = R_baseᵀ.
     T and T⁻¹ differ from I only in their first six rows.
     """
-    H = frame_placements(oMf, fids)
-    J = frame_jacobians(J_joint, H, support)
-    R_base = base_rotation(q[3:7])
+    k, nv = support.shape
+    H, J, J_t = np.empty((k, 4, 4)), np.empty((6 * k, nv)), np.empty((6 * k, nv))
+    x_c, R_base, T6, T_inv6 = np.empty(3), np.empty((3, 3)), np.empty((6, nv)), np.empty((6, nv))
+    twists, xi = np.empty(6 * k), np.empty(nv)
+    _com_coordinates_into(
+        J_joint, oMf, fids, support, J_com, com, q, v, H, J, x_c, R_base, T6, T_inv6, J_t, twists, xi
+    )
+    return H, J, x_c, R_base, T6, T_inv6, J_t, twists, xi
+
+
+@kernel
+def _com_coordinates_into(
+    J_joint, oMf, fids, support, J_com, com, q, v, H, J, x_c, R_base, T6, T_inv6, J_t, twists, xi
+):
+    """com_coordinates into the given arrays (the tick's buffer: no temporaries)."""
+    _frame_placements_into(oMf, fids, H)
+    _frame_jacobians_into(J_joint, H, support, J)
+    R_base[:] = base_rotation(q[3:7])
     nv = J.shape[1]
     Rt = R_base.T.copy()
-    T6 = np.zeros((6, nv))  # the first six rows of T (the others are [0 I])
+    T6[:] = 0.0  # the first six rows of T (the others are [0 I])
     T6[:3] = J_com
     T6[3:6, 3:6] = R_base
     # Rows 0..2 of T⁻¹: −A_l⁻¹ [A_l A_a A_θ] with A_l⁻¹ = Rᵀ, then the A_l block → Rᵀ and the A_a
     # block → −Rᵀ A_a Rᵀ (the base angular velocity is in W: ω_b = Rᵀ ω_c).
-    T_inv6 = np.zeros((6, nv))
+    T_inv6[:] = 0.0
     top = T_inv6[:3]
     _rows_times(Rt, J_com, top, False)
     for i in range(3):
@@ -139,11 +168,11 @@ def com_coordinates(J_joint, oMf, fids, support, J_com, com, q, v):
             top[i, j] = Rt[i, j]
             top[i, 3 + j] = a0 * Rt[0, j] + a1 * Rt[1, j] + a2 * Rt[2, j]
     T_inv6[3:6, 3:6] = Rt
-    xi = v.copy()
+    xi[:] = v
     _times_vector(T6, v, xi[:6])
-    twists = np.empty(J.shape[0])
     _times_vector(J, v, twists)
-    return H, J, com.copy(), R_base, T6, T_inv6, to_com_coordinates(J, T_inv6), twists, xi
+    x_c[:] = com
+    _to_com_coordinates_into(J, T_inv6, J_t)
 
 
 @kernel
@@ -195,10 +224,17 @@ def _solve_factor_T(A, parent, X):
 def to_com_coordinates(K, T_inv):
     """K T⁻¹ for rows K in pinocchio coordinates: T⁻¹ is I outside its first six rows (T_inv: T⁻¹ or
     only those rows)."""
-    out = K.copy()
+    out = np.empty(K.shape)
+    _to_com_coordinates_into(K, T_inv, out)
+    return out
+
+
+@kernel
+def _to_com_coordinates_into(K, T_inv, out):
+    """to_com_coordinates into out."""
+    out[:] = K
     out[:, :6] = 0.0
     _rows_times(np.ascontiguousarray(K[:, :6]), T_inv[:6], out, True)
-    return out
 
 
 @kernel
@@ -384,9 +420,9 @@ def hierarchy_columns(J, n_bal, n_int, int_first, T6, T_inv, M, parent, F_2, F_3
         s = 1.0 / math.sqrt(A[k, k])
         for j in range(m + 4):
             X[k, j] *= s
-    C = np.ascontiguousarray(X.T) @ X  # [K M⁻¹ Kᵀ, K M⁻¹ U; Uᵀ M⁻¹ Kᵀ, ·]
+    C = X.T @ X  # [K M⁻¹ Kᵀ, K M⁻¹ U; Uᵀ M⁻¹ Kᵀ, ·]
     # [S, K M⁻¹ U] with S = K M⁻¹ Kᵀ, factored with its right-hand sides (and regularized)
-    W = np.ascontiguousarray(C[:m])
+    W = C[:m]
     W_reg, ok = _factor_pair(W, reg_lo, reg_hi, lam)
     if not ok:  # not positive definite: the unprojected columns, flagged (the caller raises)
         U = np.ascontiguousarray(Ut[:3].T)
@@ -733,9 +769,6 @@ def tick_kernel(
     k = fids.shape[0]
     nF = 6 * n_c
     n_int = 6 * hand_p.shape[0]
-    H_, J_, x_c_, R_, T6_, T_inv6_, J_t_, tw_, xi_ = com_coordinates(
-        J_joint, oMf, fids, support, J_com, com, q, v
-    )
     x_c = buf[off[0] : off[1]]
     R_c = buf[off[1] : off[2]].reshape(3, 3)
     xi = buf[off[2] : off[3]]
@@ -750,15 +783,9 @@ def tick_kernel(
     stiff = buf[off[11] : off[12]]
     damp = buf[off[12] : off[13]]
     tau_after = buf[off[13] : off[14]]
-    x_c[:] = x_c_
-    R_c[:] = R_
-    xi[:] = xi_
-    T6[:] = T6_
-    T_inv6[:] = T_inv6_
-    H[:] = H_
-    tw[:] = tw_
-    J[:] = J_
-    J_t[:] = J_t_
+    _com_coordinates_into(
+        J_joint, oMf, fids, support, J_com, com, q, v, H, J, x_c, R_c, T6, T_inv6, J_t, tw, xi
+    )
     for i in range(hand_p.shape[0]):
         f = n_c + i
         cartesian_wrench(
