@@ -123,7 +123,7 @@ def _compile_kernels_once(robot: str) -> None:
 
     if kernels.cached() is not False:
         return
-    _say("note", "first run on this machine: compiling the controller's kernels (10-25 s, cached afterwards)")
+    _say("note", "first run on this machine: compiling the controller's kernels (30-40 s, cached afterwards)")
     code = "import sys; from hwbc_cli.control.controller import compile_kernels; compile_kernels(sys.argv[1])"
     child = subprocess.Popen(
         [sys.executable, "-c", code, robot],

@@ -247,7 +247,7 @@ class Controller:
 def compile_kernels(robot: Robot | str | None = None) -> float:
     """One tick of every variant, so that numba compiles the kernels (kernels.py) for the argument
     types the controller passes and caches them on disk (the types, not the robot, decide: any robot
-    will do; default the first of the robots folder). Returns the seconds it took (~10-25 s on a new
+    will do; default the first of the robots folder). Returns the seconds it took (~30-40 s on a new
     machine, < 1 s once cached). `make install` calls it."""
     t0 = time.perf_counter()
     if robot is None:

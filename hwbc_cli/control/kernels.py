@@ -5,7 +5,7 @@ call it), without the ~100 small numpy calls per tick that cost more than their 
 
 Each kernel takes and returns plain float64 arrays. They are compiled on first use and cached on
 disk (numba `cache=True`, in __pycache__ or numba's user cache), so only the first run on a machine
-pays the compile time (10-25 s; `make install` pays it). NUMBA_DISABLE_JIT=1 runs them as plain
+pays the compile time (30-40 s; `make install` pays it). NUMBA_DISABLE_JIT=1 runs them as plain
 Python. tests/control/test_fast_path.py holds the tick to the explicit formulas (explicit projectors,
 explicit inverses) at seeded random states.
 
