@@ -49,17 +49,29 @@ check: lint test  ## lint + types + tests
 # a support (results/multi_contact/; hand_on_table_no_hand falls by design, so that batch exits 1).
 PAPER := $(addprefix scenarios/,com_step.yaml com_rotation.yaml hand_step.yaml hand_trajectory.yaml hand_loads.yaml)
 reproduce-figures: $(STAMP)  ## the paper's scenarios on TORO (results/) and Talos (results/talos/), pushes, multi-contact, previews
-	$(VENV)/bin/hwbc run $(PAPER) --out results --jobs 2
-	$(VENV)/bin/hwbc compare results --format md > results/comparison.md
-	$(VENV)/bin/hwbc run $(PAPER) --robot talos --out results/talos --jobs 2
-	$(VENV)/bin/hwbc compare results/talos --format md > results/talos/comparison.md
-	$(VENV)/bin/hwbc run scenarios/push_recovery.yaml --out results/pushes --jobs 2
-	$(VENV)/bin/hwbc run scenarios/push_recovery.yaml --robot talos --out results/pushes/talos --jobs 2
-	$(VENV)/bin/hwbc run scenarios/multi_contact/ --out results/multi_contact --jobs 2 -q || test $$? -eq 1
-	$(VENV)/bin/hwbc run scenarios/multi_contact/ --robot talos --out results/multi_contact/talos --jobs 2 -q || test $$? -eq 1
+	@echo "8 batches, two at a time (one process each: no idle core at a batch's tail); each prints when done"
+	$(MAKE) --no-print-directory -j2 --output-sync=target figures-toro figures-talos figures-pushes figures-pushes-talos \
+	  figures-multi figures-multi-talos
 	$(MAKE) --no-print-directory previews || echo "warning: no previews (hwbc render needs OpenGL: EGL or OSMesa)"
 	@cat results/comparison.md
 	@echo; echo "## Talos"; echo; cat results/talos/comparison.md
+
+# The batches of reproduce-figures (run two at a time by it; each alone works too).
+.PHONY: figures-toro figures-talos figures-pushes figures-pushes-talos figures-multi figures-multi-talos
+figures-toro: $(STAMP)
+	$(VENV)/bin/hwbc run $(PAPER) --out results -q
+	$(VENV)/bin/hwbc compare results --format md > results/comparison.md
+figures-talos: $(STAMP)
+	$(VENV)/bin/hwbc run $(PAPER) --robot talos --out results/talos -q
+	$(VENV)/bin/hwbc compare results/talos --format md > results/talos/comparison.md
+figures-pushes: $(STAMP)
+	$(VENV)/bin/hwbc run scenarios/push_recovery.yaml --out results/pushes -q
+figures-pushes-talos: $(STAMP)
+	$(VENV)/bin/hwbc run scenarios/push_recovery.yaml --robot talos --out results/pushes/talos -q
+figures-multi: $(STAMP)
+	$(VENV)/bin/hwbc run scenarios/multi_contact/ --out results/multi_contact -q || test $$? -eq 1
+figures-multi-talos: $(STAMP)
+	$(VENV)/bin/hwbc run scenarios/multi_contact/ --robot talos --out results/multi_contact/talos -q || test $$? -eq 1
 
 previews: $(STAMP)  ## the README's animated previews (results/*/preview.gif) from the time series of make reproduce-figures, two at a time
 	printf '%s\n' "com_step 1" "hand_step 1" "hand_loads 1" "com_rotation 2" "hand_trajectory 2" | xargs -P 2 -L 1 \

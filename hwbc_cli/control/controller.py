@@ -258,4 +258,6 @@ def compile_kernels(robot: Robot | str | None = None) -> float:
     for variant in VARIANTS:
         ctrl = Controller(rob, variant)
         ctrl.tick(q, v, ctrl.capture_reference(q))
+        G, r_tasks, g_u, _ = ctrl.qp_inputs()
+        ctrl.tick_qp.solve(G, r_tasks, g_u)  # the step-by-step QP path (tests, readers): qp_result
     return time.perf_counter() - t0
