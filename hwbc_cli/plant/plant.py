@@ -13,6 +13,7 @@ from typing import Any
 
 import mujoco
 import numpy as np
+from numba import njit
 
 from hwbc_cli.errors import SimulationError
 from hwbc_cli.model.constants import CONTROL_DT
@@ -22,6 +23,18 @@ from hwbc_cli.plant.disturbances import Disturbance
 from hwbc_cli.plant.falls import FallCheck, FallLimits
 from hwbc_cli.plant.interface import Sensor, TorqueChannel, apply_model_error
 from hwbc_cli.plant.params import PlantParams
+
+
+@njit(cache=True, nogil=True, error_model="numpy", boundscheck=False)
+def _set_ctrl(ctrl, idx, tau):  # pragma: no cover (compiled)
+    """ctrl[idx] = tau if every entry of tau is finite (else ctrl untouched); whether it was. One
+    compiled call per tick instead of a numpy reduction and a fancy-index assignment."""
+    for i in range(tau.shape[0]):
+        if not math.isfinite(tau[i]):
+            return False
+    for i in range(tau.shape[0]):
+        ctrl[idx[i]] = tau[i]
+    return True
 
 
 class Plant:
@@ -69,6 +82,10 @@ class Plant:
         self.falls = FallCheck(fall_limits or FallLimits(), robot.state_map.free_qpos, floor)
         self._torque = TorqueChannel(plant.torque, len(dofs), control_dt)
         self._tau_shape = (len(robot.state_map.act_idx),)
+        # views of self.data's arrays for the per-tick calls (the bindings make a new view per access)
+        self._ctrl, self._qpos, self._qvel = self.data.ctrl, self.data.qpos, self.data.qvel
+        self._act_idx = np.ascontiguousarray(robot.state_map.act_idx, dtype=np.int64)
+        self._ideal_torque, self._ideal_sensors = not plant.torque.active, not plant.sensing.active
         self._sensor = Sensor(plant.sensing, robot.state_map)
         self._t0 = 0.0
 
@@ -95,8 +112,7 @@ class Plant:
     def measured_pin_state(self) -> tuple[np.ndarray, np.ndarray]:
         """measured_state in pinocchio's (q, v) (new arrays): the control loop's read, without the
         copies of qpos and qvel when the sensors are ideal (to_pin gathers into new arrays anyway)."""
-        d = self.data
-        qpos, qvel = (d.qpos, d.qvel) if not self._sensor.p.active else self.measured_state()
+        qpos, qvel = (self._qpos, self._qvel) if self._ideal_sensors else self.measured_state()
         return self.robot.state_map.to_pin(qpos, qvel)
 
     def step(self, tau: np.ndarray) -> None:
@@ -104,8 +120,11 @@ class Plant:
 
         A non-finite torque never reaches MuJoCo: SimulationError, and the plant is left untouched."""
         tau = np.asarray(tau, dtype=float)
-        # a sum of finite numbers is finite (short of overflow): one reduction instead of two
-        if tau.shape != self._tau_shape or not math.isfinite(tau.sum()):
+        if tau.shape != self._tau_shape or not (
+            _set_ctrl(self._ctrl, self._act_idx, tau)
+            if self._ideal_torque  # the channel keeps state (lag, delay): a non-finite τ must not enter it
+            else math.isfinite(tau.sum()) and _set_ctrl(self._ctrl, self._act_idx, self._torque(tau))
+        ):
             bad = [
                 j for j, x in zip(self.robot.joint_names, np.ravel(tau), strict=False) if not np.isfinite(x)
             ]
@@ -113,7 +132,6 @@ class Plant:
                 f"refused joint torques at t = {self.t:.3f} s: "
                 + (f"non-finite for {', '.join(bad)}" if bad else f"shape {tau.shape}")
             )
-        self.data.ctrl[self.robot.state_map.act_idx] = self._torque(tau)
         if self._apply:  # loads and pushes add to xfrc_applied; nothing else writes it
             self.data.xfrc_applied[:] = 0.0
             t = self.t
