@@ -1,5 +1,7 @@
 """The few error types hwbc raises; the CLI turns them into exit codes."""
 
+from typing import Any
+
 
 class HwbcError(Exception):
     """Base class of every error hwbc reports to a user.
@@ -76,11 +78,23 @@ class Interrupts:
             signal.signal(sig, handler)
         return handler
 
-    def __call__(self, signum: int, frame: object) -> None:
+    def __call__(self, signum: int, frame: Any) -> None:
+        import os
         import signal
         import sys
+        import threading
 
         name = signal.Signals(signum).name
+        if (
+            not self.received
+            and frame is not None
+            and frame.f_code.co_filename.startswith("<frozen importlib")
+        ):
+            # Raised here, KeyboardInterrupt would land in the import machinery's weakref callback,
+            # where Python prints it as "Exception ignored" and drops it: the same signal again in
+            # 10 ms, by then outside the import (seen once in CI, in the summary phase's lazy imports).
+            threading.Timer(0.01, os.kill, (os.getpid(), signum)).start()
+            return
         self.received.append(name)
         if len(self.received) == 1:
             raise KeyboardInterrupt(name)

@@ -11,6 +11,7 @@ import dataclasses
 import io
 import json
 import logging
+import math
 import os
 import signal
 import subprocess
@@ -317,23 +318,62 @@ def test_non_finite_torque_never_reaches_the_plant(toro):
 
 
 def test_controller_holds_the_previous_torque_when_the_new_one_is_not_finite(toro, caplog, monkeypatch):
+    """Both ways a torque leaves a tick: the compiled one (an infinite posture stiffness makes
+    HRO's N_null term NaN: K_pose (θ − θ^d) = ∞ · 0) and the staged solver's (its τ replaced by NaN).
+    Either time the tick holds the previous torque, says so and reports the tick failed."""
+    from hwbc_cli.control import kernels
     from hwbc_cli.control.controller import Controller
 
     monkeypatch.setattr(logging.getLogger("hwbc_cli"), "propagate", True)  # CliRunner tests turn it off
-
-    ctrl = Controller(toro, "hro")
     qpos, qvel = toro.standing_mj_state()
     q, v = toro.state_map.to_pin(qpos, qvel)
+
+    ctrl = Controller(toro, "hro")
     ref = ctrl.capture_reference(q)
     first = ctrl.tick(q, v, ref)
-    solve = ctrl.tick_qp.solve
-    ctrl.tick_qp.solve = lambda *a: dataclasses.replace(solve(*a), tau=np.full(toro.n, np.nan))
+    ctrl.tasks.pose_gains = (math.inf, ctrl.tasks.pose_gains[1])
+    second = ctrl.tick(q, v, ref)
+    assert np.array_equal(second.tau, first.tau) and second.qp_status == "failed"
+    assert "non-finite torque" in caplog.text
+
+    caplog.clear()
+    ctrl = Controller(toro, "int_over_com")
+    first = ctrl.tick(q, v, ref)
+    ctrl.tick_qp.act[0] = 0  # no guess from the last tick: the hard stage runs, and fails
+    monkeypatch.setattr(ctrl.tick_qp, "solve_prepared", lambda *a: kernels.HARD_FAILED)
+    staged = ctrl.tick_qp.solve_staged
+    monkeypatch.setattr(
+        ctrl.tick_qp, "solve_staged", lambda *a: dataclasses.replace(staged(*a), tau=np.full(toro.n, np.nan))
+    )
     second = ctrl.tick(q, v, ref)
     assert np.array_equal(second.tau, first.tau) and second.qp_status == "failed"
     assert "non-finite torque" in caplog.text
 
 
 # -- 3. interruptions, atomic files, reruns ---------------------------------------------------------------
+
+
+def test_a_stop_signal_inside_an_import_is_delivered_again_outside_it(monkeypatch):
+    """Raised inside the import machinery (a weakref callback of its module locks), KeyboardInterrupt
+    would be printed as "Exception ignored" and dropped: the handler sends the signal again 10 ms
+    later instead, and raises when it arrives in ordinary code."""
+    from hwbc_cli.errors import Interrupts
+
+    sent: list[tuple[int, int]] = []
+    monkeypatch.setattr(os, "kill", lambda pid, sig: sent.append((pid, sig)))
+
+    def frame(filename):
+        return type("Frame", (), {"f_code": type("Code", (), {"co_filename": filename})})()
+
+    handler = Interrupts()
+    handler(signal.SIGINT, frame("<frozen importlib._bootstrap>"))  # returns: no exception there
+    deadline = time.monotonic() + 5.0
+    while not sent and time.monotonic() < deadline:
+        time.sleep(0.005)
+    assert sent == [(os.getpid(), signal.SIGINT)] and handler.received == []
+    with pytest.raises(KeyboardInterrupt, match="SIGINT"):
+        handler(signal.SIGINT, frame(__file__))
+    assert handler.received == ["SIGINT"]
 
 
 class _Cli:
