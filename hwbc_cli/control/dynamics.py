@@ -216,7 +216,14 @@ class TickBuffer:
         self.size = int(self.off[-1])
         o = [int(x) for x in self.off]
         self.F_bal, self.tau = slice(o[14], o[15]), slice(o[15], o[16])
+        self.frame_index = {f: i for i, f in enumerate(self.frames)}
         self._o = o
+
+    def poses(self, buf: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(x_c, R_c, H) of a filled buffer, views: what a logger reads, without a ComDynamics
+        (H[frame_index[name]] is a frame's placement)."""
+        o, k = self._o, self.k
+        return buf[o[0] : o[1]], buf[o[1] : o[2]].reshape(3, 3), buf[o[5] : o[6]].reshape(k, 4, 4)
 
     def dynamics(self, buf: np.ndarray, data: pin.Data, q: np.ndarray, parent: np.ndarray) -> ComDynamics:
         """The ComDynamics of a filled buffer (views of it) at q (kept by the caller)."""

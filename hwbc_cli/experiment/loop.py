@@ -137,6 +137,7 @@ class _Run:
         self.n_settle = round(scenario.settle_time / CONTROL_DT)
         self.n_total = self.n_settle + round(scenario.duration / CONTROL_DT)
         self.limits = JointLimitMonitor(robot.joint_names, robot.q_range, CONTROL_DT)
+        self._qpos_idx = robot.state_map.qpos_idx  # where the joints stand in MuJoCo's qpos
         self.columns = columns(robot, extra_columns(scenario))
         self.pushes = scenario.pushes
         self.cop = (
@@ -177,17 +178,17 @@ class _Run:
             self._log(t, self.refs.signal(t) if t >= 0 else 0.0, ref, res)
         self.plant.step(res.tau)
         self.q, self.v = self.plant.measured_pin_state()  # what the controller's sensors report
-        self.limits.update(round(self.plant.t, 9), self.plant.data.qpos, self.robot.state_map.qpos_idx)
+        self.limits.update(round(self.plant.t, 9), self.plant.qpos, self._qpos_idx)
         return self.plant.fall_reason()
 
     def _log(self, t: float, signal: float, ref: Reference, res: TickResult) -> None:
         """One row into the block (numbers) and the labels (QP status, relaxed stages); a full block
         goes to the sink. The row is one concatenation of its parts (each slice assignment would cost
         a numpy call: this runs 200 times per simulated second)."""
-        d = res.dyn
+        x_c, R_c, H, index = res.poses()
         poses = [
-            (ref.x_c, ref.R_c, d.x_c, d.R_c),
-            *((*ref.hands[h], d.p[h], d.R[h]) for h in self.robot.hands),
+            (ref.x_c, ref.R_c, x_c, R_c),
+            *((*ref.hands[h], H[index[h], :3, 3], H[index[h], :3, :3]) for h in self.robot.hands),
         ]
         parts: list[Any] = [(round(t, 6), signal)]
         errs: list[tuple[float, float]] = []

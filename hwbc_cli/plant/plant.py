@@ -101,6 +101,11 @@ class Plant:
         self._t0 = float(self.data.time) - t0
         self.falls.start(self.data)
 
+    @property
+    def qpos(self) -> np.ndarray:
+        """data.qpos, a live view (made once: each access of the bindings' attribute makes a new one)."""
+        return self._qpos
+
     def state(self) -> tuple[np.ndarray, np.ndarray]:
         """The true (qpos, qvel)."""
         return self.data.qpos.copy(), self.data.qvel.copy()
