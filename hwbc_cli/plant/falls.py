@@ -8,6 +8,26 @@ from typing import Any
 
 import mujoco
 import numpy as np
+from numba import njit
+
+
+@njit(cache=True, nogil=True, error_model="numpy", boundscheck=False)
+def _standing(
+    subtree_com, qpos, site_xpos, sites, a, com_z0, com_drop, cos_tilt_max, contact_lift
+):  # pragma: no cover
+    """True if none of FallCheck.reason's checks fires, by the same float arithmetic in one compiled
+    call (the Python checks, which say why, run only when this is False)."""
+    drop = com_z0 - subtree_com[0, 2]
+    if not (drop <= com_drop and math.isfinite(drop)):
+        return False
+    w, x, y, z = qpos[a + 3], qpos[a + 4], qpos[a + 5], qpos[a + 6]
+    cos_tilt = 1.0 - 2.0 * (x * x + y * y) / (w * w + x * x + y * y + z * z)
+    if not cos_tilt >= cos_tilt_max:
+        return False
+    for i in range(sites.shape[0]):
+        if not site_xpos[sites[i], 2] <= contact_lift:
+            return False
+    return True
 
 
 @dataclass(frozen=True)
@@ -29,6 +49,7 @@ class FallCheck:
         self._cos_tilt_max = math.cos(limits.base_tilt)
         self.com_z0 = 0.0
         self._views: tuple[Any, ...] | None = None  # (data, its subtree_com, qpos, site_xpos)
+        self._sites = np.array([site for _, site in contacts], dtype=np.int64)
 
     def start(self, data: mujoco.MjData) -> None:
         """The CoM height that com_drop is measured from."""
@@ -41,6 +62,10 @@ class FallCheck:
         if views is None or views[0] is not d:
             views = self._views = (d, d.subtree_com, d.qpos, d.site_xpos)
         _, subtree_com, qpos, site_xpos = views
+        lim = self.limits
+        if _standing(subtree_com, qpos, site_xpos, self._sites, self._free_qpos, self.com_z0, lim.com_drop,
+                     self._cos_tilt_max, lim.contact_lift):  # fmt: skip
+            return None
         drop = self.com_z0 - float(subtree_com[0, 2])
         if drop > self.limits.com_drop:
             return f"CoM dropped {drop:.3f} m"
