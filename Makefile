@@ -49,7 +49,7 @@ check: lint test  ## lint + types + tests
 # a support (results/multi_contact/; hand_on_table_no_hand falls by design, so that batch exits 1).
 PAPER := $(addprefix scenarios/,com_step.yaml com_rotation.yaml hand_step.yaml hand_trajectory.yaml hand_loads.yaml)
 reproduce-figures: $(STAMP)  ## the paper's scenarios on TORO (results/) and Talos (results/talos/), pushes, multi-contact, previews
-	@echo "8 batches, two at a time (one process each: no idle core at a batch's tail); each prints when done"
+	@echo "6 batches, two at a time (one process each: no idle core at a batch's tail); each prints when done"
 	$(MAKE) --no-print-directory -j2 --output-sync=target figures-toro figures-talos figures-pushes figures-pushes-talos \
 	  figures-multi figures-multi-talos
 	$(MAKE) --no-print-directory previews || echo "warning: no previews (hwbc render needs OpenGL: EGL or OSMesa)"

@@ -99,7 +99,6 @@ class Controller:
         self._last_tau = np.zeros(n)
         self._last_F_bal = self.F_des.copy()
         self._failures = 0
-        self._nF = 6 * psi
         # the one-call tick (kernels.tick_kernel): its mode, layout and the workspace kept across ticks
         v = self.variant
         self._mode = 0 if not v.projected else (1 if v.order[0] == "int" else 2)
@@ -172,20 +171,21 @@ class Controller:
             )  # fmt: skip
             self._complain(f"wrench QP could not be solved (LinAlgError: {what})")
             tau, F_bal, status, relaxed = self._output(None, None)
-        elif verdict == kernels.TICK_SOLVED:  # the previous tick's active set is this one's optimum
-            tau, F_bal, status, relaxed = buf[self._buffer.tau], buf[self._buffer.F_bal], "optimal", ()
-            self._last_tau, self._last_F_bal = tau, F_bal
         elif verdict == kernels.TICK_NONFINITE:
             self._complain("non-finite state")
             tau, F_bal, status, relaxed = self._output(None, None)
-        elif (hard := self._solve_hard(buf)) == kernels.HARD_OPTIMAL:
-            tau, F_bal, status, relaxed = buf[self._buffer.tau], buf[self._buffer.F_bal], "optimal", ()
-            self._last_tau, self._last_F_bal = tau, F_bal
-        elif hard == kernels.HARD_NONFINITE:
-            self._complain("non-finite torque")
-            tau, F_bal, status, relaxed = self._output(None, None)
-        else:
-            tau, F_bal, status, relaxed = self._output(self._staged(), self._buffer.parts(buf)["tau_after"])
+        else:  # TICK_SOLVED: the previous tick's active set is this one's optimum, F_bal and τ are in buf
+            hard = kernels.HARD_OPTIMAL if verdict == kernels.TICK_SOLVED else self._solve_hard(buf)
+            if hard == kernels.HARD_OPTIMAL:
+                tau, F_bal, status, relaxed = buf[self._buffer.tau], buf[self._buffer.F_bal], "optimal", ()
+                self._last_tau, self._last_F_bal = tau, F_bal
+            elif hard == kernels.HARD_NONFINITE:
+                self._complain("non-finite torque")
+                tau, F_bal, status, relaxed = self._output(None, None)
+            else:
+                tau, F_bal, status, relaxed = self._output(
+                    self._staged(), self._buffer.parts(buf)["tau_after"]
+                )
         t3 = time.perf_counter()
         timing = {
             "pinocchio": t1 - t0,

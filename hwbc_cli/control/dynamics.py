@@ -228,10 +228,11 @@ class TickBuffer:
     def dynamics(self, buf: np.ndarray, data: pin.Data, q: np.ndarray, parent: np.ndarray) -> ComDynamics:
         """The ComDynamics of a filled buffer (views of it) at q (kept by the caller)."""
         o, nv, k = self._o, self.nv, self.k
+        x_c, R_c, H = self.poses(buf)
         return ComDynamics(
-            x_c=buf[o[0] : o[1]], R_c=buf[o[1] : o[2]].reshape(3, 3), xi=buf[o[2] : o[3]],
+            x_c=x_c, R_c=R_c, xi=buf[o[2] : o[3]],
             T6=buf[o[3] : o[4]].reshape(6, nv), T_inv6=buf[o[4] : o[5]].reshape(6, nv), frames=self.frames,
-            H=buf[o[5] : o[6]].reshape(k, 4, 4), twists=buf[o[6] : o[7]],
+            H=H, twists=buf[o[6] : o[7]],
             J_stack=buf[o[7] : o[8]].reshape(6 * k, nv), J_t_stack=buf[o[8] : o[9]].reshape(6 * k, nv),
             robot=self.robot, data=data, q=q, parent=parent,
         )  # fmt: skip

@@ -74,17 +74,9 @@ def _frame_jacobians_into(J_joint, H, support, J):
 
 
 @kernel
-def frame_placements(oMf, fids):
+def _frame_placements_into(oMf, fids, H):
     """H (k, 4, 4) of the frames fids from oMf (nframes, 12): pinocchio's data.oMf as stored, per frame
     the rotation column by column, then the translation (dynamics.PinocchioViews)."""
-    H = np.empty((fids.shape[0], 4, 4))
-    _frame_placements_into(oMf, fids, H)
-    return H
-
-
-@kernel
-def _frame_placements_into(oMf, fids, H):
-    """frame_placements into H."""
     H[:] = 0.0
     for f in range(fids.shape[0]):
         row = oMf[fids[f]]
@@ -124,7 +116,7 @@ def _times_vector(A, x, out):
 
 @kernel
 def com_coordinates(J_joint, oMf, fids, support, J_com, com, q, v):
-    """The frame placements H (frame_placements), the frame Jacobians J (frame_jacobians), the CoM
+    """The frame placements H (_frame_placements_into), the frame Jacobians J (frame_jacobians), the CoM
     position x_c (a copy of com), the base orientation R_base (from q's quaternion), the first six
     rows T₆ of T and of T⁻¹ (closed form; both are I below), J̃ = J T⁻¹, the frame twists J v and ξ = T v.
 
@@ -235,16 +227,6 @@ def _to_com_coordinates_into(K, T_inv, out):
     out[:] = K
     out[:, :6] = 0.0
     _rows_times(np.ascontiguousarray(K[:, :6]), T_inv[:6], out, True)
-
-
-@kernel
-def from_com_coordinates_T(X, T_inv):
-    """T⁻ᵀ X for X (nv, c): the only step of the hierarchy that leaves pinocchio's coordinates
-    (T_inv: T⁻¹ or its first six rows)."""
-    out = X.copy()
-    out[:6] = 0.0
-    _rows_times(np.ascontiguousarray(T_inv[:6].T), X[:6], out, True)
-    return out
 
 
 @kernel

@@ -26,15 +26,18 @@ from hwbc_cli.plant.params import PlantParams
 
 
 @njit(cache=True, nogil=True, error_model="numpy", boundscheck=False)
-def _set_ctrl(ctrl, idx, tau):  # pragma: no cover (compiled)
-    """ctrl[idx] = tau if every entry of tau is finite (else ctrl untouched); whether it was. One
-    compiled call per tick instead of a numpy reduction and a fancy-index assignment."""
-    for i in range(tau.shape[0]):
-        if not math.isfinite(tau[i]):
+def _all_finite(x):  # pragma: no cover (compiled)
+    for i in range(x.shape[0]):
+        if not math.isfinite(x[i]):
             return False
-    for i in range(tau.shape[0]):
-        ctrl[idx[i]] = tau[i]
     return True
+
+
+@njit(cache=True, nogil=True, error_model="numpy", boundscheck=False)
+def _scatter(out, idx, x):  # pragma: no cover (compiled)
+    """out[idx] = x: compiled, the tick's actuator write costs no fancy-index assignment."""
+    for i in range(x.shape[0]):
+        out[idx[i]] = x[i]
 
 
 class Plant:
@@ -85,7 +88,7 @@ class Plant:
         # views of self.data's arrays for the per-tick calls (the bindings make a new view per access)
         self._ctrl, self._qpos, self._qvel = self.data.ctrl, self.data.qpos, self.data.qvel
         self._act_idx = np.ascontiguousarray(robot.state_map.act_idx, dtype=np.int64)
-        self._ideal_torque, self._ideal_sensors = not plant.torque.active, not plant.sensing.active
+        self._ideal_sensors = not plant.sensing.active
         self._sensor = Sensor(plant.sensing, robot.state_map)
         self._t0 = 0.0
 
@@ -125,11 +128,8 @@ class Plant:
 
         A non-finite torque never reaches MuJoCo: SimulationError, and the plant is left untouched."""
         tau = np.asarray(tau, dtype=float)
-        if tau.shape != self._tau_shape or not (
-            _set_ctrl(self._ctrl, self._act_idx, tau)
-            if self._ideal_torque  # the channel keeps state (lag, delay): a non-finite τ must not enter it
-            else math.isfinite(tau.sum()) and _set_ctrl(self._ctrl, self._act_idx, self._torque(tau))
-        ):
+        # checked before the torque channel, which keeps state (lag, delay) that a bad τ would spoil
+        if tau.shape != self._tau_shape or not _all_finite(tau):
             bad = [
                 j for j, x in zip(self.robot.joint_names, np.ravel(tau), strict=False) if not np.isfinite(x)
             ]
@@ -137,6 +137,7 @@ class Plant:
                 f"refused joint torques at t = {self.t:.3f} s: "
                 + (f"non-finite for {', '.join(bad)}" if bad else f"shape {tau.shape}")
             )
+        _scatter(self._ctrl, self._act_idx, self._torque(tau))
         if self._apply:  # loads and pushes add to xfrc_applied; nothing else writes it
             self.data.xfrc_applied[:] = 0.0
             t = self.t

@@ -110,6 +110,15 @@ class DaqpWarm:
         self.lam = np.zeros(len(sense))  # the last optimal solve's multipliers of the rows
 
     def solve(self, A: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> Solved:
+        x, flag = self._run(A, lb, ub)
+        return (None if x is None else np.asarray(x)), _daqp_status(flag)
+
+    def solve_x(self, A: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray | None:
+        """As solve, the solution only (None on failure): the per-tick path, which reads no status."""
+        return self._run(A, lb, ub)[0]
+
+    def _run(self, A: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> tuple[np.ndarray | None, int]:
+        """(x or None, DAQP's exit flag); keeps the multipliers of an optimal solve in `lam`."""
         if self._daqp is None:
             self._daqp = daqp.Model()
             nx = A.shape[1]
@@ -120,22 +129,9 @@ class DaqpWarm:
         x, _, flag, info = self._daqp.solve()
         if flag != 1:
             self._daqp = None  # start the next tick cold
-            return None, _daqp_status(flag)
+            return None, flag
         self.lam = info["lam"]
-        return np.asarray(x), _daqp_status(flag)
-
-    def solve_x(self, A: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray | None:
-        """As solve, the solution only (None on failure): the per-tick path, which reads no status."""
-        model = self._daqp
-        if model is None:
-            return self.solve(A, lb, ub)[0]
-        model.update(A=A, bupper=ub, blower=lb)
-        x, _, flag, info = model.solve()
-        if flag != 1:
-            self._daqp = None
-            return None
-        self.lam = info["lam"]
-        return x
+        return x, flag
 
 
 def clarabel_settings() -> clarabel.DefaultSettings:

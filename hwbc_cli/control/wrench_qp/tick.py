@@ -13,6 +13,8 @@ from hwbc_cli.control.wrench_qp.backends import DAQP_EQ, CasadiBuffer, DaqpWarm,
 from hwbc_cli.control.wrench_qp.problem import FEAS_TOL, WrenchProblem, WrenchSolution, contact_rows, scale
 from hwbc_cli.control.wrench_qp.solver import WrenchQP
 
+EQ11_ROWS = 6  # the hard stage's first rows: eq. (11), the equalities (G rows of the base)
+
 
 class FixedWrenchQP:
     """The per-tick wrench QP of a controller: the constants of eq. (12)-(16) (tau_max, F_bal^d, Q,
@@ -51,7 +53,7 @@ class FixedWrenchQP:
         self._lbz, self._ubz = np.full(nx, -np.inf), np.full(nx, np.inf)  # no box bounds on the variables
         self._dummy = dummy  # the constants as a problem (clarabel's cone rows read mu from it)
         sense = np.zeros(m, dtype=np.int32)
-        sense[:6] = DAQP_EQ
+        sense[:EQ11_ROWS] = DAQP_EQ
         self._daqp = DaqpWarm(sense)
         self._is_daqp = qp.backend == "daqp"
         # the active set of the last hard stage DAQP solved (kernels.active_set_from_duals), which
@@ -94,7 +96,7 @@ class FixedWrenchQP:
             self.A, self.lb, self.ub, self._lbz, self._ubz, z, self.z_d, self.D, G, r_sum, FEAS_TOL, off, buf
         ))  # fmt: skip
         if self._is_daqp and verdict == kernels.HARD_OPTIMAL:
-            kernels.active_set_from_duals(self._daqp.lam, 6, self.act)
+            kernels.active_set_from_duals(self._daqp.lam, EQ11_ROWS, self.act)
         return verdict
 
     def solve_staged(self, G: np.ndarray, r_tasks: dict[str, np.ndarray], g_u: np.ndarray) -> WrenchSolution:
