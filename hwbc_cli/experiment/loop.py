@@ -18,13 +18,13 @@ from typing import Any, Protocol
 
 import numpy as np
 import pandas as pd
-import pinocchio as pin
+from numba import njit
 
 from hwbc_cli.control.controller import Controller, TickResult
 from hwbc_cli.control.tasks import Reference
 from hwbc_cli.errors import interrupt_in
 from hwbc_cli.experiment.limits import JointLimitMonitor
-from hwbc_cli.experiment.quantities import cop_excursion, rotation_angle
+from hwbc_cli.experiment.quantities import cop_excursion, pose_columns
 from hwbc_cli.experiment.references import References
 from hwbc_cli.experiment.scenario import Scenario
 from hwbc_cli.experiment.transitions import ContactSchedule
@@ -98,6 +98,27 @@ def extra_columns(scenario: Scenario) -> tuple[str, ...]:
     )
 
 
+@njit(cache=True, nogil=True, error_model="numpy", boundscheck=False)
+def _put_state(row, at, F, w, tau, q, v):  # pragma: no cover (compiled)
+    """row[at[0] : at[1]] = F, w, τ, q, v in turn; False (nothing written) if their sizes do not
+    sum to that span."""
+    if F.shape[0] + w.shape[0] + tau.shape[0] + q.shape[0] + v.shape[0] != at[1] - at[0]:
+        return False
+    k = _copy(row, at[0], F)
+    k = _copy(row, k, w)
+    k = _copy(row, k, tau)
+    k = _copy(row, k, q)
+    _copy(row, k, v)
+    return True
+
+
+@njit(cache=True, nogil=True, error_model="numpy", boundscheck=False, inline="always")
+def _copy(row, k, a):  # pragma: no cover (compiled)
+    for i in range(a.shape[0]):
+        row[k + i] = a[i]
+    return k + a.shape[0]
+
+
 class Sink(Protocol):
     """Where a run's rows go as it runs (the results store's time series file): `open` once with
     the column names, `write` a block of rows at least every simulated second, `close` on every exit
@@ -152,6 +173,14 @@ class _Run:
         self.sensed = scenario.plant.sensing.active
         self.sink = sink
         self.block = np.empty((FLUSH_ROWS, len(self.columns) - len(LABELS)))
+        at = {c: i for i, c in enumerate(self.columns)}
+        # where each role's 12 pose columns and 2 error columns start: the CoM, then the hands
+        self._pose_at = [(at[f"ref_{f}_x"], at[f"{f}_pos_err"]) for f in ("com", *robot.hands)]
+        # F_cmd, F_meas, τ, q, v: one run of columns, [start, end)
+        first = (
+            f"F_cmd_{robot.contacts.names[0]}_fx" if robot.contacts.names else "tau_" + robot.joint_names[0]
+        )
+        self._state_at = np.array([at[first], at["tick_us"]], dtype=np.int64)
         self.labels: list[tuple[str, str]] = []
         self.blocks: list[tuple[np.ndarray, list[tuple[str, str]]]] = []  # without a sink
         self.rows = 0  # rows logged in all
@@ -183,30 +212,30 @@ class _Run:
 
     def _log(self, t: float, signal: float, ref: Reference, res: TickResult) -> None:
         """One row into the block (numbers) and the labels (QP status, relaxed stages); a full block
-        goes to the sink. The row is one concatenation of its parts (each slice assignment would cost
-        a numpy call: this runs 200 times per simulated second)."""
+        goes to the sink. Compiled parts write straight into the block's row (each numpy call on a
+        3-vector would cost more than its arithmetic: this runs 200 times per simulated second)."""
         x_c, R_c, H, index = res.poses()
-        poses = [
-            (ref.x_c, ref.R_c, x_c, R_c),
-            *((*ref.hands[h], H[index[h], :3, 3], H[index[h], :3, :3]) for h in self.robot.hands),
-        ]
-        parts: list[Any] = [(round(t, 6), signal)]
-        errs: list[tuple[float, float]] = []
-        for p_d, R_d, p, R in poses:
-            parts += (p_d, pin.log3(R_d), p, pin.log3(R))
-            dx, dy, dz = (p - p_d).tolist()
-            errs.append((math.sqrt(dx * dx + dy * dy + dz * dz), rotation_angle(R, R_d)))
-        parts += (*errs[1:], errs[0])  # the hands', then the CoM's
+        row = self.block[len(self.labels)]
+        row[0], row[1] = round(t, 6), signal
+        (o_com, e_com), *hands = self._pose_at
+        pose_columns(row, o_com, e_com, ref.x_c, ref.R_c, x_c, R_c)
+        for (o, e), h in zip(hands, self.robot.hands, strict=True):
+            p_d, R_d = ref.hands[h]
+            Hh = H[index[h]]
+            pose_columns(row, o, e, p_d, R_d, Hh[:3, 3], Hh[:3, :3])
         q, v = self.q, self.v  # the true state: what the controller was given, unless sensing is modelled
         if self.sensed:
             q, v = self.robot.state_map.to_pin(self.plant.data.qpos, self.plant.data.qvel)
         wrenches = self.plant.contact_wrenches()
-        parts += (res.F_bal, wrenches, res.tau, q, v, (round(res.timing["tick"] * 1e6, 1),))
+        if not _put_state(row, self._state_at, res.F_bal, wrenches, res.tau, q, v):
+            raise ValueError(f"logged row: {self._state_at[1] - self._state_at[0]} state columns expected")
+        end = self._state_at[1]
+        row[end] = round(res.timing["tick"] * 1e6, 1)
         if self.pushes:  # the force the plant applies in the period that starts now
-            parts.append(np.sum([p.force_vector(t) for p in self.pushes], axis=0))
+            end += 3
+            row[end - 2 : end + 1] = np.sum([p.force_vector(t) for p in self.pushes], axis=0)
         if self.cop is not None:
-            parts.append((float(cop_excursion(wrenches, *self.cop)),))
-        self.block[len(self.labels)] = np.concatenate(parts)
+            row[end + 1] = float(cop_excursion(wrenches, *self.cop))
         self.labels.append((res.qp_status, "+".join(res.relaxed)))
         self.rows += 1
         if len(self.labels) == FLUSH_ROWS:

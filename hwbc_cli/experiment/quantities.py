@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
 from hwbc_cli.model.spec import ROLES
 
@@ -54,6 +55,86 @@ def rotation_error(R: np.ndarray, R_d: np.ndarray) -> np.ndarray:
 def rotation_angle(R: np.ndarray, R_d: np.ndarray) -> float:
     """rotation_error of one pair of 3×3 matrices, in plain floats (the run loop's per-row cost)."""
     E = R_d.T @ R
+    sx, sy, sz = E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]
+    return math.atan2(0.5 * math.sqrt(sx * sx + sy * sy + sz * sz), 0.5 * (E[0, 0] + E[1, 1] + E[2, 2] - 1.0))
+
+
+_EPS = float(np.finfo(float).eps)
+_PREC = _EPS ** (1.0 / 3.0)  # pinocchio's TaylorSeriesExpansion<double>::precision<2>()
+
+
+@njit(cache=True, nogil=True, error_model="numpy", boundscheck=False)
+def log3_into(out, o, R):  # pragma: no cover (compiled)
+    """out[o : o + 3] = log₃(R), the rotation vector, as pinocchio 4's log3 (spatial/log.hxx) forms
+    it: R renormalized (Gram-Schmidt on its first two columns), θ = acos((tr − 1)/2) with its series
+    near 0, vee(R − Rᵀ)/2 scaled by θ / sin θ; near π (cos θ < −1 + prec) the axis from the largest
+    diagonal entry. Equal to pin.log3 to round-off (tests/experiment/test_quantities.py)."""
+    a0, a1, a2 = R[0, 0], R[1, 0], R[2, 0]
+    b0, b1, b2 = R[0, 1], R[1, 1], R[2, 1]
+    na, nb = math.sqrt(a0 * a0 + a1 * a1 + a2 * a2), math.sqrt(b0 * b0 + b1 * b1 + b2 * b2)
+    a0, a1, a2, b0, b1, b2 = a0 / na, a1 / na, a2 / na, b0 / nb, b1 / nb, b2 / nb
+    c0, c1, c2 = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0  # col 2 = col 0 × col 1
+    a0, a1, a2 = b1 * c2 - b2 * c1, b2 * c0 - b0 * c2, b0 * c1 - b1 * c0  # col 0 = col 1 × col 2
+    # Rn[i, j]: column j = (a, b, c)
+    tr = a0 + b1 + c2
+    cos_value = (tr - 1.0) / 2.0
+    if cos_value < -1.0 + _PREC:  # θ near π: the axis from the largest of 2 Rn_ii − tr + 1
+        v0, v1, v2 = 2.0 * a0 - tr + 1.0, 2.0 * b1 - tr + 1.0, 2.0 * c2 - tr + 1.0
+        i0 = (0 if v0 >= v2 else 2) if v0 >= v1 else (1 if v1 >= v2 else 2)
+        val = v0 if i0 == 0 else (v1 if i0 == 1 else v2)
+        Rn = ((a0, b0, c0), (a1, b1, c1), (a2, b2, c2))
+        i1, i2 = (i0 + 1) % 3, (i0 + 2) % 3
+        sgn = 1.0 if Rn[i2][i1] >= Rn[i1][i2] else -1.0
+        sq = math.sqrt(val + _EPS + _EPS * _EPS) * sgn
+        ax = np.empty(3)
+        ax[i0] = sq / 2.0
+        ax[i1] = 1.0 / (2.0 * sq) * (Rn[i1][i0] + Rn[i0][i1])
+        ax[i2] = 1.0 / (2.0 * sq) * (Rn[i2][i0] + Rn[i0][i2])
+        w = 1.0 / (2.0 * sq) * (Rn[i2][i1] - Rn[i1][i2])
+        norm = math.sqrt(ax[0] * ax[0] + ax[1] * ax[1] + ax[2] * ax[2])
+        theta = 2.0 * math.atan2(norm, w)
+        for k in range(3):
+            out[o + k] = theta * (ax[k] / norm)
+        return
+    s0, s1, s2 = 0.5 * (b2 - c1), 0.5 * (c0 - a2), 0.5 * (a1 - b0)
+    if tr <= 3.0 - _PREC:
+        theta = (
+            math.acos(cos_value)
+            if tr >= -1.0 + _PREC
+            else math.pi - math.sqrt(2.0 * (1.0 - cos_value) + _EPS * _EPS)
+        )
+    else:
+        theta = math.sqrt(2.0 * (1.0 - cos_value) + _EPS * _EPS)
+    if theta >= _PREC:
+        t = theta / math.sin(theta)
+    else:
+        n2 = s0 * s0 + s1 * s1 + s2 * s2
+        t = 1.0 + n2 / 6.0 + n2 * n2 * 3.0 / 40.0
+    out[o], out[o + 1], out[o + 2] = t * s0, t * s1, t * s2
+
+
+@njit(cache=True, nogil=True, error_model="numpy", boundscheck=False)
+def pose_columns(row, o, e, p_d, R_d, p, R):  # pragma: no cover (compiled)
+    """One role's part of a logged row: row[o : o + 12] = p_d, log₃(R_d), p, log₃(R), and
+    row[e], row[e + 1] = the position error ‖p − p_d‖ and the orientation error ‖log₃(R_dᵀ R)‖
+    (rotation_angle's formula, E = R_dᵀ R summed in index order: the same bits on every machine)."""
+    for k in range(3):
+        row[o + k] = p_d[k]
+        row[o + 6 + k] = p[k]
+    log3_into(row, o + 3, R_d)
+    log3_into(row, o + 9, R)
+    dx, dy, dz = p[0] - p_d[0], p[1] - p_d[1], p[2] - p_d[2]
+    row[e] = math.sqrt(dx * dx + dy * dy + dz * dz)
+    row[e + 1] = _angle(R, R_d)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", boundscheck=False)
+def _angle(R, R_d):  # pragma: no cover (compiled)
+    """rotation_angle(R, R_d) compiled, with E = R_dᵀ R in index order."""
+    E = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            E[i, j] = R_d[0, i] * R[0, j] + R_d[1, i] * R[1, j] + R_d[2, i] * R[2, j]
     sx, sy, sz = E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]
     return math.atan2(0.5 * math.sqrt(sx * sx + sy * sy + sz * sz), 0.5 * (E[0, 0] + E[1, 1] + E[2, 2] - 1.0))
 

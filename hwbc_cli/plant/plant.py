@@ -40,6 +40,41 @@ def _scatter(out, idx, x):  # pragma: no cover (compiled)
         out[idx[i]] = x[i]
 
 
+@njit(cache=True, nogil=True, error_model="numpy", boundscheck=False)
+def _body_wrenches(
+    out, sites, bodies, roots, cfrc_ext, subtree_com, xfrc, xipos, site_xpos, site_xmat
+):  # pragma: no cover (compiled)
+    """Plant.contact_wrenches from MuJoCo's arrays after mj_rnePostConstraint: per contact k the
+    external force on its body (cfrc_ext: torque about the root's subtree CoM c, force; in W) less
+    what the plant applies (xfrc_applied: force, torque at the body's CoM), as (force; moment about
+    the site's origin o) in the site's frame: m_o = m_c + (c − o) × f, then Rᵀ. The operations of
+    the reference in plain floats, in its order."""
+    for k in range(sites.shape[0]):
+        s, b = sites[k], bodies[k]
+        tx, ty, tz = cfrc_ext[b, 0], cfrc_ext[b, 1], cfrc_ext[b, 2]
+        fx, fy, fz = cfrc_ext[b, 3], cfrc_ext[b, 4], cfrc_ext[b, 5]
+        cx, cy, cz = subtree_com[roots[k], 0], subtree_com[roots[k], 1], subtree_com[roots[k], 2]
+        ax, ay, az, ux, uy, uz = xfrc[b, 0], xfrc[b, 1], xfrc[b, 2], xfrc[b, 3], xfrc[b, 4], xfrc[b, 5]
+        if ax != 0.0 or ay != 0.0 or az != 0.0 or ux != 0.0 or uy != 0.0 or uz != 0.0:
+            rx, ry, rz = xipos[b, 0] - cx, xipos[b, 1] - cy, xipos[b, 2] - cz
+            fx, fy, fz = fx - ax, fy - ay, fz - az
+            tx, ty, tz = (
+                tx - ux - (ry * az - rz * ay),
+                ty - uy - (rz * ax - rx * az),
+                tz - uz - (rx * ay - ry * ax),
+            )
+        rx, ry, rz = cx - site_xpos[s, 0], cy - site_xpos[s, 1], cz - site_xpos[s, 2]
+        mx, my, mz = tx + (ry * fz - rz * fy), ty + (rz * fx - rx * fz), tz + (rx * fy - ry * fx)
+        r = site_xmat[s]  # row-major R: W ← site
+        o = 6 * k
+        out[o + 0] = r[0] * fx + r[3] * fy + r[6] * fz
+        out[o + 1] = r[1] * fx + r[4] * fy + r[7] * fz
+        out[o + 2] = r[2] * fx + r[5] * fy + r[8] * fz
+        out[o + 3] = r[0] * mx + r[3] * my + r[6] * mz
+        out[o + 4] = r[1] * mx + r[4] * my + r[7] * mz
+        out[o + 5] = r[2] * mx + r[5] * my + r[8] * mz
+
+
 class Plant:
     """One MuJoCo simulation of a robot's scene. Time t = 0 at reset()."""
 
@@ -80,6 +115,9 @@ class Plant:
         self._cartesian_equality = bool(np.isin(self.model.eq_type, cartesian).any())
         self._geom_body = self.model.geom_bodyid.tolist()
         self._c6 = np.zeros(6)  # mj_contactForce's output
+        self._sites = np.array(sites, dtype=np.int64)
+        self._bodies = np.array(self._contact_bodies, dtype=np.int64)
+        self._roots = np.array([self._root_of_body[b] for b in self._contact_bodies], dtype=np.int64)
         # only the contacts on the floor must stay there: a hand lifting off its support is no fall
         floor = [(c.name, s) for c, s in zip(self.contacts, sites, strict=True) if c.floor]
         self.falls = FallCheck(fall_limits or FallLimits(), robot.state_map.free_qpos, floor)
@@ -87,6 +125,8 @@ class Plant:
         self._tau_shape = (len(robot.state_map.act_idx),)
         # views of self.data's arrays for the per-tick calls (the bindings make a new view per access)
         self._ctrl, self._qpos, self._qvel = self.data.ctrl, self.data.qpos, self.data.qvel
+        d = self.data
+        self._wrench_arrays = (d.cfrc_ext, d.subtree_com, d.xfrc_applied, d.xipos, d.site_xpos, d.site_xmat)
         self._act_idx = np.ascontiguousarray(robot.state_map.act_idx, dtype=np.int64)
         self._ideal_sensors = not plant.sensing.active
         self._sensor = Sensor(plant.sensing, robot.state_map)
@@ -153,27 +193,13 @@ class Plant:
         From MuJoCo's external force on each contact body (mj_rnePostConstraint: one C call, all
         contacts of the body summed) less what the plant applies itself (xfrc_applied, a load on a
         foot); with connect or weld equalities, which that force would include, contact by contact
-        (`contact_wrenches_by_contact`, equal to round-off). Plain floats, not numpy: numpy's per-call
-        cost on 3-vectors would be most of the time, and this runs for every logged row."""
+        (`contact_wrenches_by_contact`, equal to round-off). One compiled pass (`_body_wrenches`) over
+        views of MuJoCo's arrays made once: this runs for every logged row."""
         if self._cartesian_equality:
             return self.contact_wrenches_by_contact()
-        m, d = self.model, self.data
-        mujoco.mj_rnePostConstraint(m, d)  # cfrc_ext: (torque about c, force) in W; c the subtree CoM
-        out = np.zeros(6 * len(self._contact_sites))
-        for k, (site, body) in enumerate(zip(self._contact_sites, self._contact_bodies, strict=True)):
-            tx, ty, tz, fx, fy, fz = d.cfrc_ext[body].tolist()
-            cx, cy, cz = d.subtree_com[self._root_of_body[body]].tolist()
-            ax, ay, az, ux, uy, uz = d.xfrc_applied[body].tolist()  # force (a), torque (u) at the CoM
-            if ax or ay or az or ux or uy or uz:
-                px, py, pz = d.xipos[body].tolist()
-                rx, ry, rz = px - cx, py - cy, pz - cz
-                fx, fy, fz = fx - ax, fy - ay, fz - az
-                tx, ty, tz = (
-                    tx - ux - (ry * az - rz * ay),
-                    ty - uy - (rz * ax - rx * az),
-                    tz - uz - (rx * ay - ry * ax),
-                )
-            out[6 * k : 6 * k + 6] = self._in_site_frame(site, (fx, fy, fz, tx, ty, tz), (cx, cy, cz))
+        mujoco.mj_rnePostConstraint(self.model, self.data)  # cfrc_ext: (torque about c, force) in W
+        out = np.empty(6 * len(self._contact_sites))
+        _body_wrenches(out, self._sites, self._bodies, self._roots, *self._wrench_arrays)
         return out
 
     def contact_wrenches_by_contact(self) -> np.ndarray:

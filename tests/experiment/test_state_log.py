@@ -6,9 +6,11 @@ import dataclasses
 
 import numpy as np
 import pinocchio as pin
+import pytest
 from helpers import ROOT
 
 from hwbc_cli.experiment.loop import STATE_BASE, simulate
+from hwbc_cli.experiment.quantities import log3_into, rotation_error
 from hwbc_cli.experiment.scenario import load_scenario
 from hwbc_cli.model.robot import load_robot
 
@@ -48,3 +50,48 @@ def test_the_logged_state_reproduces_the_logged_com_and_hand_poses(tmp_path):
             j,
             np.abs(central - dq_j[1:-1]).max() / scale,
         )
+
+
+def test_the_logged_orientations_and_errors_follow_from_the_logged_poses():
+    """The compiled row (experiment/quantities.pose_columns): each role's logged rotation vector is
+    pinocchio's log3 of the orientation the logged state gives, and the logged errors are the
+    position distance and ‖log₃(R_dᵀ R)‖ of the logged reference and actual poses, to round-off."""
+    s = load_scenario(ROOT / "scenarios" / "hand_trajectory.yaml")
+    s = dataclasses.replace(s, duration=1.5, settle_time=0.2)
+    out = simulate(s, "int_over_com")
+    assert out.status == "ok"
+    ts = out.timeseries
+    robot = load_robot("toro")
+    joints = [f"q_{j}" for j in robot.joint_names]
+    data = robot.model.createData()
+    moved = 0.0
+    for _, row in ts.iloc[::25].iterrows():
+        q = np.concatenate([row[STATE_BASE[:7]].to_numpy(float), row[joints].to_numpy(float)])
+        pin.framesForwardKinematics(robot.model, data, q)
+        for h in robot.hands:
+            R = data.oMf[robot.frame_ids[h]].rotation
+            logged = row[[f"{h}_rx", f"{h}_ry", f"{h}_rz"]].to_numpy(float)
+            np.testing.assert_allclose(logged, pin.log3(R), atol=1e-12)
+        for f in ("com", *robot.hands):
+            p, p_d = (row[[f"{pre}{f}_{a}" for a in "xyz"]].to_numpy(float) for pre in ("", "ref_"))
+            r, r_d = (row[[f"{pre}{f}_r{a}" for a in "xyz"]].to_numpy(float) for pre in ("", "ref_"))
+            assert row[f"{f}_pos_err"] == pytest.approx(np.linalg.norm(p - p_d), rel=1e-12, abs=1e-15)
+            expected = rotation_error(pin.exp3(r), pin.exp3(r_d))
+            assert row[f"{f}_rot_err"] == pytest.approx(expected, rel=1e-9, abs=1e-13)
+            moved = max(moved, row[f"{f}_rot_err"])
+    assert moved > 1e-3  # the hand trajectory turns the hand: the orientation columns are exercised
+
+
+@pytest.mark.parametrize("angle", [0.0, 1e-10, 1e-7, 3e-6, 1e-5, 1e-3, 0.5, 2.0, 3.1, np.pi - 1e-4, np.pi])
+def test_compiled_log3_equals_pinocchios(angle):
+    """log3_into against pin.log3 over its branches (series near 0, acos, the axis near π), about
+    random axes and with a rotation off orthonormality by 1e-12 (pinocchio renormalizes first)."""
+    rng = np.random.default_rng(int(angle * 1e6))
+    out = np.zeros(4)
+    for _ in range(200):
+        axis = rng.normal(size=3)
+        R = pin.exp3(axis / np.linalg.norm(axis) * angle) + 1e-12 * rng.normal(size=(3, 3))
+        log3_into(out, 1, R)
+        # near π the log is ill-conditioned: R's 1e-12 noise moves it by ~1e-12 / (π − θ) there
+        np.testing.assert_allclose(out[1:], pin.log3(R), rtol=0, atol=1e-13 if angle < 3 else 1e-9)
+    assert out[0] == 0.0  # nothing written before the offset
