@@ -5,6 +5,10 @@ of rows at a time (one simulated second), each block one write to the operating 
 killed at any point (SIGKILL, out of memory) leaves every block written before it readable; the
 file is synced to disk when the run ends. The format is the one pandas' `to_csv(float_format=
 FLOAT_FORMAT)` writes: numbers with 9 significant digits, an empty field for NaN.
+
+The numbers are formatted by a compiled kernel (`format_g9`) that writes exactly what Python's
+`FLOAT_FORMAT % x` writes, ~5x faster (Python's formatter was the runner's largest cost after the
+controller and MuJoCo); the few numbers it cannot decide exactly, Python formats.
 """
 
 from __future__ import annotations
@@ -17,13 +21,36 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import IO
 
+import math
+
 import numpy as np
 import pandas as pd
+from numba import njit
 
 from hwbc_cli.errors import stop_signals
 from hwbc_cli.experiment.loop import LABELS
 
 FLOAT_FORMAT = "%.9g"  # every CSV hwbc writes: 9 significant digits
+_P10 = 300  # the compiled formatter takes 1e-290 <= |x| <= 1e290 (the scale 10^n for |n| <= 300)
+_FIELD = 17  # bytes a number can take: sign, 9 digits, point, "e-300" or "0.000", comma
+
+
+def _pow10() -> np.ndarray:
+    """Row n + _P10: 10^n as an unevaluated double-double (hi, lo) with hi + lo exact to 2⁻¹⁰⁶,
+    for |n| <= _P10 (integer arithmetic: int → float and int / int round correctly)."""
+    out = np.zeros((2 * _P10 + 1, 2))
+    for n in range(_P10 + 1):
+        d = 10**n
+        h = float(d)
+        out[_P10 + n] = h, float(d - int(h))
+        if n:
+            h = 1 / d
+            num, den = h.as_integer_ratio()
+            out[_P10 - n] = h, (den - num * d) / (den * d)
+    return out
+
+
+_POW10 = _pow10()
 
 
 @contextlib.contextmanager
@@ -47,31 +74,34 @@ class TimeseriesWriter:
     def __init__(self, path: Path) -> None:
         self.path = Path(path)
         self._fd: int | None = None
-        self._row = ""
         self.rows = 0
 
     def open(self, columns: list[str]) -> None:
         if list(columns[-len(LABELS) :]) != list(LABELS):
             raise ValueError(f"timeseries: the last columns must be {LABELS}, got {columns[-len(LABELS) :]}")
         self._fd = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | os.O_CLOEXEC, 0o644)
-        numbers = len(columns) - len(LABELS)
-        self._row = ",".join([FLOAT_FORMAT] * numbers + ["%s"] * len(LABELS)) + "\n"
         with signals_held():
-            self._write(",".join(_field(c) for c in columns) + "\n")
+            self._write((",".join(_field(c) for c in columns) + "\n").encode())
 
     def write(self, block: np.ndarray, labels: list[tuple[str, str]]) -> None:
         """One block of rows: numbers (rows × columns before the labels) and the labels per row."""
-        fmt, nan = self._row, np.isnan(block).any(axis=1)
-        lines = []
-        for row, lab, has_nan in zip(block.tolist(), labels, nan.tolist(), strict=True):
-            text = tuple(_field(s) for s in lab)
-            if has_nan:  # pandas writes NaN as an empty field
-                lines.append(",".join(["" if x != x else FLOAT_FORMAT % x for x in row] + list(text)) + "\n")
-            else:
-                lines.append(fmt % (*row, *text))
+        block = np.ascontiguousarray(block, dtype=float)
+        if block.shape[0] != len(labels):
+            raise ValueError(f"timeseries: {block.shape[0]} rows of numbers, {len(labels)} of labels")
+        buf = np.empty(block.size * _FIELD + 1, dtype=np.uint8)
+        ends = np.empty(block.shape[0] + 1, dtype=np.int64)
+        exact = format_rows(block, _POW10, buf, ends)
+        mv = memoryview(buf)
+        parts: list[bytes | memoryview] = []
+        for i, lab in enumerate(labels):
+            if exact[i]:
+                parts.append(mv[ends[i] : ends[i + 1]])
+            else:  # a number the kernel left to Python; pandas writes NaN as an empty field
+                parts.append(",".join(["" if x != x else FLOAT_FORMAT % x for x in block[i].tolist()]).encode())
+            parts.append(("," + ",".join(_field(s) for s in lab) + "\n").encode())
         with signals_held():  # `rows` always counts exactly the rows in the file
-            self._write("".join(lines))
-            self.rows += len(lines)
+            self._write(b"".join(parts))
+            self.rows += len(labels)
 
     def close(self) -> None:
         """Sync to disk and close (again: nothing)."""
@@ -83,16 +113,152 @@ class TimeseriesWriter:
         finally:
             os.close(fd)
 
-    def _write(self, text: str) -> None:
+    def _write(self, text: bytes) -> None:
         if self._fd is None:
             raise ValueError(f"{self.path}: the writer is not open")
-        data = memoryview(text.encode())
+        data = memoryview(text)
         while data:
             try:
                 done = os.write(self._fd, data)
             except OSError as exc:  # a full disk: name the file in the one-line message
                 raise OSError(exc.errno, exc.strerror, str(self.path)) from None
             data = data[done:]
+
+
+@njit(cache=True, nogil=True, error_model="numpy", boundscheck=False)
+def format_rows(block, pow10, buf, ends):  # pragma: no cover (compiled)
+    """Each row of `block` as FLOAT_FORMAT % x joined by commas (NaN: an empty field) into buf, row i
+    at buf[ends[i] : ends[i + 1]]; per row whether it is exact (False: a number needs Python)."""
+    exact = np.ones(block.shape[0], dtype=np.bool_)
+    k = 0
+    for i in range(block.shape[0]):
+        ends[i] = k
+        for j in range(block.shape[1]):
+            if j:
+                buf[k] = 44  # ','
+                k += 1
+            end = format_g9(buf, k, block[i, j], pow10)
+            if end < 0:
+                exact[i] = False
+                break
+            k = end
+    ends[block.shape[0]] = k
+    return exact
+
+
+@njit(cache=True, nogil=True, error_model="numpy", boundscheck=False, inline="always")
+def _two_prod(a, b):  # pragma: no cover (compiled)
+    """(p, err) with p = fl(a·b) and p + err = a·b exactly (Dekker's product: no FMA needed)."""
+    p = a * b
+    c = 134217729.0 * a  # 2²⁷ + 1: Veltkamp's split
+    ah = c - (c - a)
+    al = a - ah
+    c = 134217729.0 * b
+    bh = c - (c - b)
+    bl = b - bh
+    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
+
+
+@njit(cache=True, nogil=True, error_model="numpy", boundscheck=False, inline="always")
+def _scaled(a, e, pow10):  # pragma: no cover (compiled)
+    """a · 10^(8 − e) as a double-double (hi, lo), relative error below 2⁻¹⁰⁴."""
+    ph, pl = pow10[8 - e + _P10, 0], pow10[8 - e + _P10, 1]
+    hi, lo = _two_prod(a, ph)
+    lo += a * pl
+    s = hi + lo
+    return s, lo - (s - hi)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", boundscheck=False)
+def format_g9(out, k, x, pow10):  # pragma: no cover (compiled)
+    """FLOAT_FORMAT % x ("%.9g") written at out[k:] (NaN: nothing); the end, or −1 if x is for
+    Python's formatter: its 10th significant digit within 1e-9 of a tie, or |x| outside
+    [1e-290, 1e290].
+
+    y = |x| · 10^(8 − e), e = ⌊log₁₀|x|⌋, lies in [1e8, 1e9) and is known to 1e-22 (double-double);
+    Python (dtoa) rounds y's exact value half-to-even, so away from a tie the nearest integer is its
+    9 digits. Then %g's layout: fixed-point for −4 <= e < 9, else d.dddddddde±XX, trailing zeros
+    and a bare point dropped."""
+    if x != x:
+        return k
+    neg = x < 0.0 or (x == 0.0 and math.copysign(1.0, x) < 0.0)
+    a = -x if neg else x
+    if neg:
+        out[k] = 45  # '-'
+        k += 1
+    if a == 0.0:
+        out[k] = 48
+        return k + 1
+    if a == math.inf:
+        out[k], out[k + 1], out[k + 2] = 105, 110, 102  # 'inf'
+        return k + 3
+    if a < 1e-290 or a > 1e290:
+        return -1
+    e = int(math.floor(math.log10(a)))
+    hi, lo = _scaled(a, e, pow10)
+    if hi < 1e8:  # log10 rounded up across a power of ten
+        e -= 1
+        hi, lo = _scaled(a, e, pow10)
+    elif hi >= 1e9:
+        e += 1
+        hi, lo = _scaled(a, e, pow10)
+    d = math.floor(hi)
+    frac = (hi - d) + lo  # hi − d is exact
+    if frac < 0.0:
+        d -= 1.0
+        frac += 1.0
+    elif frac >= 1.0:
+        d += 1.0
+        frac -= 1.0
+    if abs(frac - 0.5) < 1e-9:
+        return -1
+    m = int(d) + (1 if frac > 0.5 else 0)
+    if m >= 1000000000:  # 999999999.5 and up: 1e9, one more decimal exponent
+        m //= 10
+        e += 1
+    n = 9  # significant digits after dropping trailing zeros: m has n digits then
+    while n > 1 and m % 10 == 0:
+        m //= 10
+        n -= 1
+    # the digits go where the layout puts them, least significant first (division by the constant
+    # 10 only: a variable divisor costs ~10x as much)
+    if -4 <= e < 9:
+        if e < 0:
+            out[k], out[k + 1] = 48, 46  # '0.' and the zeros after the point
+            for i in range(-e - 1):
+                out[k + 2 + i] = 48
+            start = k + 1 - e
+            for i in range(n - 1, -1, -1):
+                out[start + i] = 48 + m % 10
+                m //= 10
+            return start + n
+        for i in range(n, e + 1):  # the integer part's trailing zeros
+            out[k + i] = 48
+        for i in range(n - 1, -1, -1):
+            out[k + i + (1 if i > e else 0)] = 48 + m % 10
+            m //= 10
+        if n > e + 1:
+            out[k + e + 1] = 46  # '.'
+            return k + n + 1
+        return k + e + 1
+    for i in range(n - 1, 0, -1):
+        out[k + 1 + i] = 48 + m % 10
+        m //= 10
+    out[k] = 48 + m
+    if n > 1:
+        out[k + 1] = 46
+        k += n + 1
+    else:
+        k += 1
+    out[k] = 101  # 'e'
+    out[k + 1] = 45 if e < 0 else 43
+    k += 2
+    ee = -e if e < 0 else e
+    if ee >= 100:
+        out[k] = 48 + ee // 100
+        k += 1
+    out[k], out[k + 1] = 48 + (ee // 10) % 10, 48 + ee % 10
+    return k + 2
 
 
 def _field(s: str) -> str:
