@@ -15,13 +15,12 @@ from __future__ import annotations
 
 import contextlib
 import io
+import math
 import os
 import signal
 from collections.abc import Iterator
 from pathlib import Path
 from typing import IO
-
-import math
 
 import numpy as np
 import pandas as pd
@@ -91,13 +90,15 @@ class TimeseriesWriter:
         buf = np.empty(block.size * _FIELD + 1, dtype=np.uint8)
         ends = np.empty(block.shape[0] + 1, dtype=np.int64)
         exact = format_rows(block, _POW10, buf, ends)
-        mv = memoryview(buf)
+        mv = memoryview(buf.data)
         parts: list[bytes | memoryview] = []
         for i, lab in enumerate(labels):
             if exact[i]:
                 parts.append(mv[ends[i] : ends[i + 1]])
             else:  # a number the kernel left to Python; pandas writes NaN as an empty field
-                parts.append(",".join(["" if x != x else FLOAT_FORMAT % x for x in block[i].tolist()]).encode())
+                parts.append(
+                    ",".join(["" if x != x else FLOAT_FORMAT % x for x in block[i].tolist()]).encode()
+                )
             parts.append(("," + ",".join(_field(s) for s in lab) + "\n").encode())
         with signals_held():  # `rows` always counts exactly the rows in the file
             self._write(b"".join(parts))

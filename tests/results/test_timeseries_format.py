@@ -27,7 +27,7 @@ def _samples(n: int, seed: int = 0) -> np.ndarray:
         np.array(EDGES),
         rng.normal(size=n) * 10.0 ** rng.uniform(-30, 30, size=n),
         rng.uniform(-1, 1, size=n),
-        np.array([round(v, int(d)) for v, d in zip(rng.normal(size=n), rng.integers(0, 12, size=n))]),
+        np.array([round(v, int(d)) for v, d in zip(rng.normal(size=n), rng.integers(0, 12, size=n), strict=True)]),
         rng.integers(-(10**12), 10**12, size=n).astype(float),
         rng.integers(0, 10**10, size=n) * 10.0 ** rng.integers(-15, 5, size=n),
         np.frombuffer(rng.bytes(8 * n), dtype=np.float64),  # every exponent, NaNs among them
@@ -57,7 +57,9 @@ def test_the_file_is_what_pandas_writes(tmp_path):
     cols = 24
     block = x[: len(x) // cols * cols].reshape(-1, cols)
     block[3, 5] = np.nan
-    labels = [("SOLVED" if i % 3 else "HARD_OPTIMAL", "" if i % 4 else 'int,"com"') for i in range(len(block))]
+    labels = [
+        ("SOLVED" if i % 3 else "HARD_OPTIMAL", "" if i % 4 else 'int,"com"') for i in range(len(block))
+    ]
     names = [f"c{j}" for j in range(cols)] + list(LABELS)
     w = TimeseriesWriter(tmp_path / "ts.csv")
     w.open(names)
