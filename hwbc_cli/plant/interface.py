@@ -36,13 +36,14 @@ class TorqueChannel:
 
     def __init__(self, p: TorqueInterface, n: int, dt: float) -> None:
         self.p = p
+        self.active = p.active  # params are frozen: asked once, not per tick (dataclasses.fields is slow)
         self._queue: deque[np.ndarray] = deque([np.zeros(n)] * p.delay)
         self._alpha = 1.0 if p.lag == 0.0 else 1.0 - float(np.exp(-dt / p.lag))
         self._applied = np.zeros(n)
         self._rng = np.random.default_rng(p.seed)
 
     def __call__(self, tau: np.ndarray) -> np.ndarray:
-        if not self.p.active:
+        if not self.active:
             return tau
         if self.p.delay:
             self._queue.append(tau.copy())
@@ -57,11 +58,12 @@ class Sensor:
 
     def __init__(self, p: Sensing, state_map: StateMap) -> None:
         self.p, self.sm = p, state_map
+        self.active = p.active
         self._rng = np.random.default_rng(p.seed)
         self._queue: deque[tuple[np.ndarray, np.ndarray]] = deque()
 
     def __call__(self, qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        if not self.p.active:
+        if not self.active:
             return qpos, qvel
         qpos, qvel = qpos.copy(), qvel.copy()
         p, sm, rng = self.p, self.sm, self._rng

@@ -177,7 +177,7 @@ class Plant:
                 f"refused joint torques at t = {self.t:.3f} s: "
                 + (f"non-finite for {', '.join(bad)}" if bad else f"shape {tau.shape}")
             )
-        _scatter(self._ctrl, self._act_idx, self._torque(tau))
+        _scatter(self._ctrl, self._act_idx, self._torque(tau) if self._torque.active else tau)
         if self._apply:  # loads and pushes add to xfrc_applied; nothing else writes it
             self.data.xfrc_applied[:] = 0.0
             t = self.t
