@@ -11,7 +11,7 @@ import pinocchio as pin
 
 from hwbc_cli.control.tasks import Reference
 from hwbc_cli.experiment.scenario import Scenario
-from hwbc_cli.experiment.trajectories import position_offset, rotation_offset
+from hwbc_cli.experiment.trajectories import constant_span, position_offset, rotation_offset
 
 
 class References:
@@ -34,9 +34,31 @@ class References:
         }
         _, self.signal = primary_signal(scenario)
         self._moving_hands = [h for h in hands if h in self.pos or h in self.rot]
+        self._spans = [
+            constant_span(getattr(refs[f], kind))
+            for f in frames
+            if f in refs
+            for kind in ("position", "orientation")
+            if getattr(refs[f], kind).kind != "constant"
+        ]
+        self._lo, self._hi, self._last = math.inf, -math.inf, base  # where _last holds: [lo, hi)
 
     def at(self, t: float) -> Reference:
-        """The references at time t: only the frames that have a trajectory are computed."""
+        """The references at time t: only the frames that have a trajectory are computed, and only
+        when t has left the interval on which all of them stay as they were when last computed (a
+        step's reference is then one object for the thousands of ticks after the step)."""
+        if self._lo <= t < self._hi:
+            return self._last
+        self._last = ref = self._compute(t)
+        self._lo, self._hi = -math.inf, math.inf
+        for span in self._spans:
+            if (s := span(t)) is None:
+                self._lo, self._hi = math.inf, -math.inf
+                break
+            self._lo, self._hi = max(self._lo, s[0]), min(self._hi, s[1])
+        return ref
+
+    def _compute(self, t: float) -> Reference:
         b = self.base
         x_c, R_c, hands = b.x_c, b.R_c, b.hands
         if "com" in self.pos:

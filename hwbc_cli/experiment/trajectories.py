@@ -27,6 +27,7 @@ import numpy as np
 from hwbc_cli.experiment.scenario import TrajectorySpec
 
 Offset = Callable[[float], np.ndarray]
+Span = Callable[[float], "tuple[float, float] | None"]  # t ↦ where the offset stays as at t (None: moves)
 
 
 def _req(spec: TrajectorySpec, what: str, *names: str) -> list[Any]:
@@ -95,3 +96,24 @@ def rotation_offset(spec: TrajectorySpec) -> Offset:
         axis, amplitude_deg = _req(spec, "orientation", "axis", "amplitude_deg")
         return _ramped_sine(spec, axis, math.radians(amplitude_deg))
     return _constant(spec)
+
+
+def constant_span(spec: TrajectorySpec) -> Span:
+    """t ↦ an interval [lo, hi) around t on which the offset function returns the numbers it returns
+    at t, or None where it changes with t: lets the references reuse what they computed at an earlier
+    tick (references.py). An interval that starts at t holds onwards because the offset is
+    constant from the first t past its change (t − start and (t − time)/ramp are monotonic in t)."""
+    inf = math.inf
+    if spec.kind == "step":
+        (time,), ramp = _req(spec, "step", "time"), spec.ramp
+        if not ramp:
+            return lambda t: (-inf, time) if t < time else (time, inf)
+        # the ramp's v · min(1, (t − time)/ramp) is v · 1.0 from the first t whose ratio reaches 1
+        return lambda t: (-inf, time) if t < time else ((t, inf) if (t - time) / ramp >= 1.0 else None)
+    if spec.kind == "ramped_sine":
+        start, up, hold, down = _req(spec, "ramped_sine", "start", "ramp_up", "hold", "ramp_down")
+        end = up + hold + down
+        # outside its envelope the offset is zero (d · 0 · sin(...): ±0, which adds nothing)
+        return lambda t: (-inf, start) if t < start else ((t, inf) if t - start >= end else None)
+    _constant(spec)
+    return lambda t: (-inf, inf)

@@ -5,10 +5,14 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pinocchio as pin
 import pytest
+from helpers import ROOT
 
-from hwbc_cli.experiment.scenario import TrajectorySpec
-from hwbc_cli.experiment.trajectories import position_offset, rotation_offset
+from hwbc_cli.control.tasks import Reference
+from hwbc_cli.experiment.references import References
+from hwbc_cli.experiment.scenario import TrajectorySpec, load_scenario
+from hwbc_cli.experiment.trajectories import constant_span, position_offset, rotation_offset
 
 TOL = 1e-12
 SINE = dict(kind="ramped_sine", frequency=0.5, ramp_up=5.0, hold=5.0, ramp_down=5.0, start=0.5, phase_deg=0.0)
@@ -87,3 +91,77 @@ def test_rotation_sine_has_axis_and_amplitude_in_radians():
 def test_position_builder_rejects_an_orientation_spec():
     with pytest.raises(ValueError, match="needs"):
         position_offset(TrajectorySpec(kind="step", time=1.0, axis=(1.0, 0.0, 0.0), angle_deg=5.0))
+
+
+@pytest.mark.parametrize(
+    "spec",
+    [
+        TrajectorySpec(kind="step", time=1.0, offset=(0.0, 0.0, 0.05)),
+        TrajectorySpec(kind="step", time=0.3, offset=(0.01, -0.02, 0.05), ramp=0.7),
+        TrajectorySpec(kind="step", time=0.25, axis=(0.0, 0.0, 1.0), angle_deg=12.0, ramp=0.333),
+        TrajectorySpec(
+            kind="ramped_sine",
+            direction=(0.0, 1.0, 0.0),
+            amplitude=0.04,
+            frequency=0.7,
+            phase_deg=30.0,
+            start=0.5,
+            ramp_up=0.4,
+            hold=1.1,
+            ramp_down=0.35,
+        ),
+        TrajectorySpec(
+            kind="ramped_sine",
+            axis=(1.0, 0.0, 0.0),
+            amplitude_deg=10.0,
+            frequency=0.3,
+            phase_deg=0.0,
+            start=0.2,
+            ramp_up=0.5,
+            hold=0.5,
+            ramp_down=0.5,
+        ),
+    ],
+)
+def test_an_offset_is_constant_on_its_constant_span(spec):
+    """constant_span's promise, which lets References reuse a reference: at every time of the span
+    it names for t, the offset is the offset at t, on the 1 kHz grid the runner samples (rounded as
+    it rounds)."""
+    offset = (rotation_offset if spec.axis else position_offset)(spec)
+    span = constant_span(spec)
+    grid = [round(k * 1e-3, 9) for k in range(-500, 4000)]
+    moving = 0
+    for t in grid[::97]:
+        if (s := span(t)) is None:
+            moving += 1
+            continue
+        lo, hi = s
+        assert lo <= t < hi
+        inside = [u for u in grid if lo <= u < hi]
+        assert all(np.array_equal(offset(u), offset(t)) for u in inside), (t, s)
+    if spec.kind == "ramped_sine" or spec.ramp:
+        assert moving > 3  # the moving part is never taken for a constant one
+
+
+@pytest.mark.parametrize("name", ["com_step", "com_rotation", "hand_trajectory", "hand_step", "hand_loads"])
+def test_references_reused_equal_those_computed(name):
+    """References.at, which returns the previous tick's reference inside a constant piece, gives
+    the numbers a fresh computation gives at every tick of the scenario."""
+    s = load_scenario(ROOT / "scenarios" / f"{name}.yaml")
+    rng = np.random.default_rng(0)
+    base = Reference(
+        x_c=rng.normal(size=3), R_c=pin.exp3(rng.normal(size=3)), theta=np.zeros(3),
+        hands={h: (rng.normal(size=3), pin.exp3(rng.normal(size=3))) for h in ("hand_r", "hand_l")},
+    )  # fmt: skip
+    refs = References(s, ("hand_r", "hand_l"), base)
+    reused, last, n = 0, None, round(s.duration / 1e-3)
+    for k in range(n):
+        t = round(k * 1e-3, 9)
+        got, fresh = refs.at(t), refs._compute(t)
+        reused += got is last
+        last = got
+        parts = lambda r: [r.x_c, r.R_c, *(a for h in ("hand_r", "hand_l") for a in r.hands[h])]  # noqa: E731
+        for a, b in zip(parts(got), parts(fresh), strict=True):
+            assert np.array_equal(a, b), (t, a, b)
+    if name in ("com_step", "hand_step", "hand_loads"):  # a step or no moving reference: ~every tick
+        assert reused > 0.9 * n, reused
