@@ -65,6 +65,13 @@ class TickResult:
         layout, buf = self._source[0], self._source[1]
         return (*layout.poses(buf), layout.frame_index)
 
+    def raw(self) -> tuple[np.ndarray, np.ndarray, dict[str, int]]:
+        """(buffer, offsets, frame index): the tick's buffer and its layout (kernels.tick_layout),
+        for a compiled reader (the runner's logged row): x_c at buffer[off[0]:], R_c (3 × 3, row
+        major) at off[1], frame i's placement (4 × 4, row major) at off[5] + 16 i."""
+        layout, buf = self._source[0], self._source[1]
+        return buf, layout.off, layout.frame_index
+
     def __repr__(self) -> str:
         return f"TickResult(qp_status={self.qp_status!r}, relaxed={self.relaxed!r}, tau={self.tau!r})"
 

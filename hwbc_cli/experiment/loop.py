@@ -99,6 +99,36 @@ def extra_columns(scenario: Scenario) -> tuple[str, ...]:
 
 
 @njit(cache=True, nogil=True, error_model="numpy", boundscheck=False)
+def _put_row(
+    block, i, t, signal, pose_at, ref_p, ref_R, buf, off, frames, F, w, tau, q, v, state_at, tick_us
+):  # pragma: no cover (compiled)
+    """Row i of the block: t, the signal, per role j (the CoM, then the hands) the 12 pose and 2
+    error columns at pose_at[j] (pose_columns) from its reference (ref_p[j], ref_R[j]) and its pose
+    in the tick's buffer (TickResult.raw: the CoM frame's, or frame frames[j]'s placement), then F, w,
+    τ, q, v at state_at (_put_state) and the tick time. False (the state not written) if their sizes
+    do not fill state_at."""
+    row = block[i]
+    row[0], row[1] = t, signal
+    p, R = np.empty(3), np.empty((3, 3))
+    for j in range(pose_at.shape[0]):
+        if frames[j] < 0:
+            a, b = off[0], off[1]
+            for r in range(3):
+                p[r] = buf[a + r]
+                for c in range(3):
+                    R[r, c] = buf[b + 3 * r + c]
+        else:
+            h = off[5] + 16 * frames[j]
+            for r in range(3):
+                p[r] = buf[h + 4 * r + 3]
+                for c in range(3):
+                    R[r, c] = buf[h + 4 * r + c]
+        pose_columns(row, pose_at[j, 0], pose_at[j, 1], ref_p[j], ref_R[j], p, R)
+    row[state_at[1]] = tick_us
+    return _put_state(row, state_at, F, w, tau, q, v)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", boundscheck=False)
 def _put_state(row, at, F, w, tau, q, v):  # pragma: no cover (compiled)
     """row[at[0] : at[1]] = F, w, τ, q, v in turn; False (nothing written) if their sizes do not
     sum to that span."""
@@ -152,6 +182,7 @@ class _Run:
         self.plant = Plant(robot, scenario.disturbances, scenario.plant)
         qpos, qvel = robot.standing_mj_state()
         self.plant.reset(qpos, qvel, t0=-scenario.settle_time)
+        self.t = round(self.plant.t, 9)  # the plant's time at the next tick, rounded (tick)
         self.q, self.v = robot.state_map.to_pin(qpos, qvel)
         self.scenario = scenario
         self.refs = self._capture()
@@ -175,7 +206,11 @@ class _Run:
         self.block = np.empty((FLUSH_ROWS, len(self.columns) - len(LABELS)))
         at = {c: i for i, c in enumerate(self.columns)}
         # where each role's 12 pose columns and 2 error columns start: the CoM, then the hands
-        self._pose_at = [(at[f"ref_{f}_x"], at[f"{f}_pos_err"]) for f in ("com", *robot.hands)]
+        self._pose_at = np.array([(at[f"ref_{f}_x"], at[f"{f}_pos_err"]) for f in ("com", *robot.hands)])
+        self._ref: Reference | None = None  # the reference whose poses _ref_p, _ref_R hold
+        self._ref_p, self._ref_R = np.zeros((len(self._pose_at), 3)), np.zeros((len(self._pose_at), 3, 3))
+        self._index: dict[str, int] | None = None  # the frame index _frames was made from
+        self._frames = np.zeros(0, dtype=np.int64)
         # F_cmd, F_meas, τ, q, v: one run of columns, [start, end)
         first = (
             f"F_cmd_{robot.contacts.names[0]}_fx" if robot.contacts.names else "tau_" + robot.joint_names[0]
@@ -195,7 +230,7 @@ class _Run:
         """Advance one control period; the fall reason, if the robot fell."""
         if k == self.n_settle:  # the scenario clock starts: capture the references
             self.refs = self._capture()
-        t = round(self.plant.t, 9)  # MuJoCo adds 1e-3 per tick: 0.9999999999 is the tick at t = 1 s
+        t = self.t
         ref = self.refs.at(max(t, 0.0)) if k >= self.n_settle else self.refs.base
         if self.schedule is not None:  # the task structure and contact loads of time t
             ref = self.schedule.prepare(t, self.q, ref)
@@ -207,35 +242,40 @@ class _Run:
             self._log(t, self.refs.signal(t) if t >= 0 else 0.0, ref, res)
         self.plant.step(res.tau)
         self.q, self.v = self.plant.measured_pin_state()  # what the controller's sensors report
-        self.limits.update(round(self.plant.t, 9), self.plant.qpos, self._qpos_idx)
+        self.t = round(self.plant.t, 9)  # the next tick's; MuJoCo adds 1e-3 per tick: 0.9999999999 is 1 s
+        self.limits.update(self.t, self.plant.qpos, self._qpos_idx)
         return self.plant.fall_reason()
 
     def _log(self, t: float, signal: float, ref: Reference, res: TickResult) -> None:
         """One row into the block (numbers) and the labels (QP status, relaxed stages); a full block
-        goes to the sink. Compiled parts write straight into the block's row (each numpy call on a
-        3-vector would cost more than its arithmetic: this runs 200 times per simulated second)."""
-        x_c, R_c, H, index = res.poses()
-        row = self.block[len(self.labels)]
-        row[0], row[1] = round(t, 6), signal
-        (o_com, e_com), *hands = self._pose_at
-        pose_columns(row, o_com, e_com, ref.x_c, ref.R_c, x_c, R_c)
-        for (o, e), h in zip(hands, self.robot.hands, strict=True):
-            p_d, R_d = ref.hands[h]
-            Hh = H[index[h]]
-            pose_columns(row, o, e, p_d, R_d, Hh[:3, 3], Hh[:3, :3])
+        goes to the sink. One compiled call writes the numbers straight into the block's row (each
+        numpy call on a 3-vector would cost more than its arithmetic: this runs 200 times per
+        simulated second)."""
+        if ref is not self._ref:  # the references' poses stacked as the row kernel takes them
+            self._ref = ref
+            self._ref_p[0], self._ref_R[0] = ref.x_c, ref.R_c
+            for j, h in enumerate(self.robot.hands, start=1):
+                self._ref_p[j], self._ref_R[j] = ref.hands[h]
+        buf, off, index = res.raw()
+        if index is not self._index:  # the frames' rows in the tick's buffer (one layout per structure)
+            self._index, self._frames = index, np.array([-1, *(index[h] for h in self.robot.hands)])
         q, v = self.q, self.v  # the true state: what the controller was given, unless sensing is modelled
         if self.sensed:
             q, v = self.robot.state_map.to_pin(self.plant.data.qpos, self.plant.data.qvel)
         wrenches = self.plant.contact_wrenches()
-        if not _put_state(row, self._state_at, res.F_bal, wrenches, res.tau, q, v):
+        i = len(self.labels)
+        ok = _put_row(
+            self.block, i, round(t, 6), signal, self._pose_at, self._ref_p, self._ref_R, buf, off, self._frames,
+            res.F_bal, wrenches, res.tau, q, v, self._state_at, round(res.timing["tick"] * 1e6, 1),
+        )  # fmt: skip
+        if not ok:
             raise ValueError(f"logged row: {self._state_at[1] - self._state_at[0]} state columns expected")
         end = self._state_at[1]
-        row[end] = round(res.timing["tick"] * 1e6, 1)
         if self.pushes:  # the force the plant applies in the period that starts now
             end += 3
-            row[end - 2 : end + 1] = np.sum([p.force_vector(t) for p in self.pushes], axis=0)
+            self.block[i, end - 2 : end + 1] = np.sum([p.force_vector(t) for p in self.pushes], axis=0)
         if self.cop is not None:
-            row[end + 1] = float(cop_excursion(wrenches, *self.cop))
+            self.block[i, end + 1] = float(cop_excursion(wrenches, *self.cop))
         self.labels.append((res.qp_status, "+".join(res.relaxed)))
         self.rows += 1
         if len(self.labels) == FLUSH_ROWS:
