@@ -22,13 +22,16 @@ class JointLimitMonitor:
     def __init__(self, names: tuple[str, ...], q_range: np.ndarray, dt: float, margin: float = LIMIT_MARGIN):
         self.names, self.dt, self.margin = names, dt, margin
         self.q_min, self.q_max = q_range[:, 0], q_range[:, 1]
-        self._lo, self._hi = self.q_min + margin, self.q_max - margin
         n = len(names)
+        # rows: the margin's bounds, then the extremes of each joint's angle seen so far [rad] (one
+        # array: the compiled update's call costs per argument)
+        self._bounds = np.array(
+            [self.q_min + margin, self.q_max - margin, np.full(n, np.inf), np.full(n, -np.inf)]
+        )
+        self._lo, self._hi, self.lowest, self.highest = self._bounds
         self.ticks = np.zeros(n, dtype=int)  # control periods spent within the margin
         self.first = np.full(n, math.nan)  # first time within the margin (scenario clock)
         self.sides: list[set[str]] = [set() for _ in range(n)]
-        self.lowest = np.full(n, np.inf)  # the extremes of each joint's angle seen so far [rad]
-        self.highest = np.full(n, -np.inf)
         self._all = np.arange(n)
 
     @property
@@ -43,7 +46,7 @@ class JointLimitMonitor:
         cost, six calls a tick, was a tenth of the controller's."""
         if index is None:
             index = self._all
-        if not _extremes(theta, index, self._lo, self._hi, self.lowest, self.highest):
+        if not _extremes(theta, index, self._bounds):
             return
         theta = theta[index]  # rare: the bookkeeping only then
         below, above = theta < self._lo, theta > self._hi
@@ -83,17 +86,16 @@ class JointLimitMonitor:
 
 
 @njit(cache=True, nogil=True)
-def _extremes(
-    x: np.ndarray, index: np.ndarray, lo: np.ndarray, hi: np.ndarray, lowest: np.ndarray, highest: np.ndarray
-) -> bool:
-    """lowest/highest updated in place with x[index]; whether any x[index] is outside [lo, hi]."""
+def _extremes(x: np.ndarray, index: np.ndarray, bounds: np.ndarray) -> bool:
+    """bounds' rows 2, 3 (lowest, highest) updated in place with x[index]; whether any x[index] is
+    outside [bounds[0], bounds[1]]."""
     hit = False
     for k in range(index.shape[0]):
         v = x[index[k]]
-        if v < lowest[k]:
-            lowest[k] = v
-        if v > highest[k]:
-            highest[k] = v
-        if v < lo[k] or v > hi[k]:
+        if v < bounds[2, k]:
+            bounds[2, k] = v
+        if v > bounds[3, k]:
+            bounds[3, k] = v
+        if v < bounds[0, k] or v > bounds[1, k]:
             hit = True
     return hit
