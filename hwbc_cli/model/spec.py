@@ -159,10 +159,24 @@ def load_spec(name: str, root: Path | None = None) -> RobotSpec:
         raise ModelError(f"unknown robot '{name[:40]}' (robots in {root}: {known})")
     if not path.exists():
         raise ModelError(f"{path}: no such file (a robot folder holds its robot.yaml)")
+    try:  # the spec of these very bytes was read before: YAML's parser is most of a robot's load
+        key = (str(path.resolve()), name, path.read_bytes())
+    except OSError:  # compose_file says why
+        key = None
+    if key is not None and (spec := _SPECS.get(key)) is not None:
+        return spec
     node = compose_file(path, str(path), MAX_BYTES, ModelError)
     if node is None:
         raise ModelError(f"{path}:1: (top level): the file is empty; expected keys {', '.join(_REQUIRED)}")
-    return _SpecReader(str(path)).spec(node, path, name)
+    spec = _SpecReader(str(path)).spec(node, path, name)
+    if key is not None and len(key[2]) <= MAX_BYTES:
+        if len(_SPECS) >= 16:  # a few robots per process; the oldest goes
+            del _SPECS[next(iter(_SPECS))]
+        _SPECS[key] = spec
+    return spec
+
+
+_SPECS: dict[tuple[str, str, bytes], RobotSpec] = {}  # load_spec's: (file, name, its bytes) → spec
 
 
 class _SpecReader(NodeReader):

@@ -115,3 +115,18 @@ def test_renamed_hand_sites_give_the_standard_quantity_names(tmp_path):
     assert list(palms["quantity"]) == list(toro["quantity"]) == ["hand_r_pos_err", "hand_r_rot_err"]
     for stat in ("peak", "rms", "steady_state"):  # site names change nothing physical
         np.testing.assert_allclose(palms[stat], toro[stat], rtol=1e-9, atol=0)
+
+
+def test_a_spec_is_read_again_whenever_its_file_changes(robots):
+    """load_spec keeps the spec of a file's bytes (YAML's parser is most of a robot's load): the
+    same bytes give the same spec object, an edit of the same length written at once after (the
+    same mtime on a coarse clock) gives the new values."""
+    first = load_spec("toro", robots)
+    assert load_spec("toro", robots) is first
+    path = _edit(robots, "mu: 0.4, f_min: 50.0}\n  sole_l", "mu: 0.7, f_min: 50.0}\n  sole_l")
+    edited = load_spec("toro", robots)
+    assert edited is not first and edited.contacts.array("mu")[0] == 0.7
+    path.write_text(
+        path.read_text().replace("mu: 0.7, f_min: 50.0}\n  sole_l", "mu: 0.4, f_min: 50.0}\n  sole_l")
+    )
+    assert load_spec("toro", robots).contacts.array("mu")[0] == 0.4
