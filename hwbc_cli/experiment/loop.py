@@ -152,7 +152,8 @@ def _copy(row, k, a):  # pragma: no cover (compiled)
 class Sink(Protocol):
     """Where a run's rows go as it runs (the results store's time series file): `open` once with
     the column names, `write` a block of rows at least every simulated second, `close` on every exit
-    path. An error raised here ends the run `error`; what was written before stays."""
+    path. An error raised here ends the run `error`; what was written before stays. The block is the
+    run's own buffer, overwritten after the call: a sink copies what it keeps."""
 
     rows: int  # rows written so far; a write adds all its rows or none
 
@@ -286,14 +287,14 @@ class _Run:
         n = len(self.labels)
         if not n:
             return
-        block, labels = self.block[:n].copy(), self.labels
+        labels = self.labels
         if self.sink is None:
-            self.blocks.append((block, labels))
+            self.blocks.append((self.block[:n].copy(), labels))
             self.labels = []
             return
         before = self.sink.rows
         try:
-            self.sink.write(block, labels)
+            self.sink.write(self.block[:n], labels)  # the sink copies what it keeps (Sink)
         finally:  # an interruption before the write keeps the rows for the last flush; after it, not
             if self.sink.rows - before >= n:
                 self.labels = []

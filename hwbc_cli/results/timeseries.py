@@ -32,6 +32,8 @@ from hwbc_cli.experiment.loop import LABELS
 FLOAT_FORMAT = "%.9g"  # every CSV hwbc writes: 9 significant digits
 _P10 = 300  # the compiled formatter takes 1e-290 <= |x| <= 1e290 (the scale 10^n for |n| <= 300)
 _FIELD = 17  # bytes a number can take: sign, 9 digits, point, "e-300" or "0.000", comma
+_SCRATCH = 24  # format_g9 forms the digits at out[k + 24 : k + 33]: out needs 33 bytes past k
+_PAIRS = np.frombuffer("".join(f"{i:02d}" for i in range(100)).encode(), dtype=np.uint8).copy()
 
 
 def _pow10() -> np.ndarray:
@@ -73,6 +75,8 @@ class TimeseriesWriter:
     def __init__(self, path: Path) -> None:
         self.path = Path(path)
         self._fd: int | None = None
+        self._buf = np.empty(0, dtype=np.uint8)  # the formatted numbers of a block
+        self._labels: dict[tuple[str, ...], bytes] = {}  # a row's labels → their CSV text
         self.rows = 0
 
     def open(self, columns: list[str]) -> None:
@@ -87,19 +91,22 @@ class TimeseriesWriter:
         block = np.ascontiguousarray(block, dtype=float)
         if block.shape[0] != len(labels):
             raise ValueError(f"timeseries: {block.shape[0]} rows of numbers, {len(labels)} of labels")
-        buf = np.empty(block.size * _FIELD + 1, dtype=np.uint8)
-        ends = np.empty(block.shape[0] + 1, dtype=np.int64)
-        exact = format_rows(block, _POW10, buf, ends)
-        mv = memoryview(buf.data)
+        if self._buf.size < block.size * _FIELD + _SCRATCH + 9:  # once per run: ~0.5 MB of text
+            self._buf = np.empty(block.size * _FIELD + _SCRATCH + 9, dtype=np.uint8)
+        buf, ends = self._buf, np.empty(block.shape[0] + 1, dtype=np.int64)
+        exact = format_rows(block, _POW10, buf, ends).tolist()
+        mv, at = memoryview(buf.data), ends.tolist()
         parts: list[bytes | memoryview] = []
         for i, lab in enumerate(labels):
             if exact[i]:
-                parts.append(mv[ends[i] : ends[i + 1]])
+                parts.append(mv[at[i] : at[i + 1]])
             else:  # a number the kernel left to Python; pandas writes NaN as an empty field
                 parts.append(
                     ",".join(["" if x != x else FLOAT_FORMAT % x for x in block[i].tolist()]).encode()
                 )
-            parts.append(("," + ",".join(_field(s) for s in lab) + "\n").encode())
+            if (text := self._labels.get(lab)) is None:  # a run has a handful of distinct labels
+                text = self._labels[lab] = ("," + ",".join(_field(s) for s in lab) + "\n").encode()
+            parts.append(text)
         with signals_held():  # `rows` always counts exactly the rows in the file
             self._write(b"".join(parts))
             self.rows += len(labels)
@@ -172,7 +179,8 @@ def _scaled(a, e, pow10):  # pragma: no cover (compiled)
 
 @njit(cache=True, nogil=True, error_model="numpy", boundscheck=False)
 def format_g9(out, k, x, pow10):  # pragma: no cover (compiled)
-    """FLOAT_FORMAT % x ("%.9g") written at out[k:] (NaN: nothing); the end, or −1 if x is for
+    """FLOAT_FORMAT % x ("%.9g") written at out[k:] (NaN: nothing; out needs _SCRATCH + 9 bytes
+    past k); the end, or −1 if x is for
     Python's formatter: its 10th significant digit within 1e-9 of a tie, or |x| outside
     [1e-290, 1e290].
 
@@ -195,9 +203,9 @@ def format_g9(out, k, x, pow10):  # pragma: no cover (compiled)
         return k + 3
     if a < 1e-290 or a > 1e290:
         return -1
-    e = int(math.floor(math.log10(a)))
+    e = int(math.floor((math.frexp(a)[1] - 1) * 0.30102999566398120))  # e or e − 1: fixed below
     hi, lo = _scaled(a, e, pow10)
-    if hi < 1e8:  # log10 rounded up across a power of ten
+    if hi < 1e8:  # (not with the estimate above; kept for any other one)
         e -= 1
         hi, lo = _scaled(a, e, pow10)
     elif hi >= 1e9:
@@ -217,37 +225,41 @@ def format_g9(out, k, x, pow10):  # pragma: no cover (compiled)
     if m >= 1000000000:  # 999999999.5 and up: 1e9, one more decimal exponent
         m //= 10
         e += 1
-    n = 9  # significant digits after dropping trailing zeros: m has n digits then
-    while n > 1 and m % 10 == 0:
-        m //= 10
+    # the nine digits two at a time (a table of "00" … "99": half the divisions) into scratch space
+    # past the field, trailing zeros dropped, then copied where %g's layout puts them
+    z = k + _SCRATCH
+    for i in range(4):
+        r = m % 100
+        m //= 100
+        out[z + 7 - 2 * i], out[z + 8 - 2 * i] = _PAIRS[2 * r], _PAIRS[2 * r + 1]
+    out[z] = 48 + m
+    n = 9
+    while n > 1 and out[z + n - 1] == 48:
         n -= 1
-    # the digits go where the layout puts them, least significant first (division by the constant
-    # 10 only: a variable divisor costs ~10x as much)
     if -4 <= e < 9:
         if e < 0:
             out[k], out[k + 1] = 48, 46  # '0.' and the zeros after the point
             for i in range(-e - 1):
                 out[k + 2 + i] = 48
-            start = k + 1 - e
-            for i in range(n - 1, -1, -1):
-                out[start + i] = 48 + m % 10
-                m //= 10
-            return start + n
+            k += 1 - e
+            for i in range(n):
+                out[k + i] = out[z + i]
+            return k + n
+        for i in range(min(n, e + 1)):
+            out[k + i] = out[z + i]
         for i in range(n, e + 1):  # the integer part's trailing zeros
             out[k + i] = 48
-        for i in range(n - 1, -1, -1):
-            out[k + i + (1 if i > e else 0)] = 48 + m % 10
-            m //= 10
-        if n > e + 1:
-            out[k + e + 1] = 46  # '.'
-            return k + n + 1
-        return k + e + 1
-    for i in range(n - 1, 0, -1):
-        out[k + 1 + i] = 48 + m % 10
-        m //= 10
-    out[k] = 48 + m
+        if n <= e + 1:
+            return k + e + 1
+        out[k + e + 1] = 46  # '.'
+        for i in range(e + 1, n):
+            out[k + 1 + i] = out[z + i]
+        return k + n + 1
+    out[k] = out[z]
     if n > 1:
         out[k + 1] = 46
+        for i in range(1, n):
+            out[k + 1 + i] = out[z + i]
         k += n + 1
     else:
         k += 1

@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 
 from hwbc_cli.experiment.loop import LABELS
-from hwbc_cli.results.timeseries import _POW10, FLOAT_FORMAT, TimeseriesWriter, format_g9
+from hwbc_cli.results.timeseries import _POW10, _SCRATCH, FLOAT_FORMAT, TimeseriesWriter, format_g9
 
 # edges of the layout (fixed-point from 1e-4 up to 1e9, then the exponent), of the rounding (a 10th
 # digit at exactly 5: half to even; carries into a new power of ten), and of the formatter's range
@@ -35,7 +35,7 @@ def _samples(n: int, seed: int = 0) -> np.ndarray:
 
 
 def test_the_compiled_formatter_writes_what_python_writes():
-    out = np.empty(32, dtype=np.uint8)
+    out = np.empty(3 + _SCRATCH + 9, dtype=np.uint8)
     left = 0
     for x in _samples(20000).tolist():
         end = format_g9(out, 3, x, _POW10)
