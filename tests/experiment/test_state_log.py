@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import pandas as pd
 import pinocchio as pin
 import pytest
 from helpers import ROOT
@@ -12,19 +13,25 @@ from helpers import ROOT
 from hwbc_cli.experiment.loop import STATE_BASE, simulate
 from hwbc_cli.experiment.quantities import log3_into, rotation_error
 from hwbc_cli.experiment.scenario import load_scenario
-from hwbc_cli.model.robot import load_robot
+from hwbc_cli.model.robot import Robot, load_robot
+
+
+def _short_run(name: str, duration: float) -> tuple[pd.DataFrame, Robot, list[str]]:
+    """The time series of scenarios/<name>.yaml shortened to `duration` s after 0.2 s settling
+    (int_over_com), the robot, the joint-angle columns."""
+    s = dataclasses.replace(
+        load_scenario(ROOT / "scenarios" / f"{name}.yaml"), duration=duration, settle_time=0.2
+    )
+    out = simulate(s, "int_over_com")
+    assert out.status == "ok" and out.timeseries is not None
+    robot = load_robot("toro")
+    return out.timeseries, robot, [f"q_{j}" for j in robot.joint_names]
 
 
 def test_the_logged_state_reproduces_the_logged_com_and_hand_poses(tmp_path):
     """From each row's base pose and joint angles alone, pinocchio gives the row's CoM and right-hand
     position (the controller saw the same state: sensing is off) to round-off."""
-    s = load_scenario(ROOT / "scenarios" / "com_step.yaml")
-    s = dataclasses.replace(s, duration=1.2, settle_time=0.2)
-    out = simulate(s, "int_over_com")
-    assert out.status == "ok"
-    ts = out.timeseries
-    robot = load_robot("toro")
-    joints = [f"q_{j}" for j in robot.joint_names]
+    ts, robot, joints = _short_run("com_step", 1.2)
     assert set(STATE_BASE + joints + [f"dq_{j}" for j in robot.joint_names]) <= set(ts.columns)
     data = robot.model.createData()
     fid = robot.frame_ids["hand_r"]
@@ -56,13 +63,7 @@ def test_the_logged_orientations_and_errors_follow_from_the_logged_poses():
     """The compiled row (experiment/quantities.pose_columns): each role's logged rotation vector is
     pinocchio's log3 of the orientation the logged state gives, and the logged errors are the
     position distance and ‖log₃(R_dᵀ R)‖ of the logged reference and actual poses, to round-off."""
-    s = load_scenario(ROOT / "scenarios" / "hand_trajectory.yaml")
-    s = dataclasses.replace(s, duration=1.5, settle_time=0.2)
-    out = simulate(s, "int_over_com")
-    assert out.status == "ok"
-    ts = out.timeseries
-    robot = load_robot("toro")
-    joints = [f"q_{j}" for j in robot.joint_names]
+    ts, robot, joints = _short_run("hand_trajectory", 1.5)
     data = robot.model.createData()
     moved = 0.0
     for _, row in ts.iloc[::25].iterrows():

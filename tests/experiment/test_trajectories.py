@@ -95,34 +95,16 @@ def test_position_builder_rejects_an_orientation_spec():
 
 @pytest.mark.parametrize(
     "spec",
-    [
+    [  # a step, ramped steps, ramped sines (position and orientation)
         TrajectorySpec(kind="step", time=1.0, offset=(0.0, 0.0, 0.05)),
         TrajectorySpec(kind="step", time=0.3, offset=(0.01, -0.02, 0.05), ramp=0.7),
         TrajectorySpec(kind="step", time=0.25, axis=(0.0, 0.0, 1.0), angle_deg=12.0, ramp=0.333),
-        TrajectorySpec(
-            kind="ramped_sine",
-            direction=(0.0, 1.0, 0.0),
-            amplitude=0.04,
-            frequency=0.7,
-            phase_deg=30.0,
-            start=0.5,
-            ramp_up=0.4,
-            hold=1.1,
-            ramp_down=0.35,
-        ),
-        TrajectorySpec(
-            kind="ramped_sine",
-            axis=(1.0, 0.0, 0.0),
-            amplitude_deg=10.0,
-            frequency=0.3,
-            phase_deg=0.0,
-            start=0.2,
-            ramp_up=0.5,
-            hold=0.5,
-            ramp_down=0.5,
-        ),
+        pos_sine(direction=(0.0, 1.0, 0.0), amplitude=0.04, frequency=0.7, phase_deg=30.0, ramp_up=0.4,
+                 hold=1.1, ramp_down=0.35),
+        TrajectorySpec(**{**SINE, "axis": (1.0, 0.0, 0.0), "amplitude_deg": 10.0, "frequency": 0.3,
+                          "start": 0.2, "ramp_up": 0.5, "hold": 0.5, "ramp_down": 0.5}),
     ],
-)
+)  # fmt: skip
 def test_an_offset_is_constant_on_its_constant_span(spec):
     """constant_span's promise, which lets References reuse a reference: at every time of the span
     it names for t, the offset is the offset at t, on the 1 kHz grid the runner samples (rounded as
