@@ -59,12 +59,6 @@ class TickResult:
             self._dyn = layout.dynamics(buf, data, q, parent)
         return self._dyn
 
-    def poses(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, int]]:
-        """(x_c, R_c, H, frame index): the CoM position and frame orientation and every frame's
-        placement H[index[name]] (4 × 4, in W), views of the tick's buffer (no ComDynamics made)."""
-        layout, buf = self._source[0], self._source[1]
-        return (*layout.poses(buf), layout.frame_index)
-
     def raw(self) -> tuple[np.ndarray, np.ndarray, dict[str, int]]:
         """(buffer, offsets, frame index): the tick's buffer and its layout (kernels.tick_layout),
         for a compiled reader (the runner's logged row): x_c at buffer[off[0]:], R_c (3 × 3, row

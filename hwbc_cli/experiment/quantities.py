@@ -52,13 +52,6 @@ def rotation_error(R: np.ndarray, R_d: np.ndarray) -> np.ndarray:
     return np.arctan2(sin, cos)
 
 
-def rotation_angle(R: np.ndarray, R_d: np.ndarray) -> float:
-    """rotation_error of one pair of 3×3 matrices, in plain floats (the run loop's per-row cost)."""
-    E = R_d.T @ R
-    sx, sy, sz = E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]
-    return math.atan2(0.5 * math.sqrt(sx * sx + sy * sy + sz * sz), 0.5 * (E[0, 0] + E[1, 1] + E[2, 2] - 1.0))
-
-
 _EPS = float(np.finfo(float).eps)
 _PREC = _EPS ** (1.0 / 3.0)  # pinocchio's TaylorSeriesExpansion<double>::precision<2>()
 
@@ -117,7 +110,7 @@ def log3_into(out, o, R):  # pragma: no cover (compiled)
 def pose_columns(row, o, e, p_d, R_d, p, R):  # pragma: no cover (compiled)
     """One role's part of a logged row: row[o : o + 12] = p_d, log₃(R_d), p, log₃(R), and
     row[e], row[e + 1] = the position error ‖p − p_d‖ and the orientation error ‖log₃(R_dᵀ R)‖
-    (rotation_angle's formula, E = R_dᵀ R summed in index order: the same bits on every machine)."""
+    (rotation_angle)."""
     for k in range(3):
         row[o + k] = p_d[k]
         row[o + 6 + k] = p[k]
@@ -125,12 +118,13 @@ def pose_columns(row, o, e, p_d, R_d, p, R):  # pragma: no cover (compiled)
     log3_into(row, o + 9, R)
     dx, dy, dz = p[0] - p_d[0], p[1] - p_d[1], p[2] - p_d[2]
     row[e] = math.sqrt(dx * dx + dy * dy + dz * dz)
-    row[e + 1] = _angle(R, R_d)
+    row[e + 1] = rotation_angle(R, R_d)
 
 
 @njit(cache=True, nogil=True, error_model="numpy", boundscheck=False)
-def _angle(R, R_d):  # pragma: no cover (compiled)
-    """rotation_angle(R, R_d) compiled, with E = R_dᵀ R in index order."""
+def rotation_angle(R, R_d):  # pragma: no cover (compiled)
+    """rotation_error of one pair of 3×3 matrices, compiled (the run loop's per-row cost), with
+    E = R_dᵀ R summed in index order: the same bits on every machine."""
     E = np.empty((3, 3))
     for i in range(3):
         for j in range(3):

@@ -34,13 +34,9 @@ class References:
         }
         _, self.signal = primary_signal(scenario)
         self._moving_hands = [h for h in hands if h in self.pos or h in self.rot]
-        self._spans = [
-            constant_span(getattr(refs[f], kind))
-            for f in frames
-            if f in refs
-            for kind in ("position", "orientation")
-            if getattr(refs[f], kind).kind != "constant"
-        ]
+        # where each moving trajectory stays as it is (References.at reuses a reference there)
+        self._spans = [constant_span(refs[f].position) for f in self.pos]
+        self._spans += [constant_span(refs[f].orientation) for f in self.rot]
         self._lo, self._hi, self._last = math.inf, -math.inf, base  # where _last holds: [lo, hi)
 
     def at(self, t: float) -> Reference:

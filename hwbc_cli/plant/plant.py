@@ -108,7 +108,6 @@ class Plant:
         self._contact_sites = sites
         self._contact_bodies = [int(self.model.site_bodyid[s]) for s in sites]
         self._slot_of_body = {body: k for k, body in enumerate(self._contact_bodies)}
-        self._root_of_body = {body: int(self.model.body_rootid[body]) for body in self._contact_bodies}
         # connect and weld equalities push on bodies, so MuJoCo's external body force includes them;
         # joint and tendon ones act in joint space
         cartesian = (int(mujoco.mjtEq.mjEQ_CONNECT), int(mujoco.mjtEq.mjEQ_WELD))
@@ -117,7 +116,7 @@ class Plant:
         self._c6 = np.zeros(6)  # mj_contactForce's output
         self._sites = np.array(sites, dtype=np.int64)
         self._bodies = np.array(self._contact_bodies, dtype=np.int64)
-        self._roots = np.array([self._root_of_body[b] for b in self._contact_bodies], dtype=np.int64)
+        self._roots = np.array(self.model.body_rootid[self._bodies], dtype=np.int64)  # their subtree CoMs
         # only the contacts on the floor must stay there: a hand lifting off its support is no fall
         floor = [(c.name, s) for c, s in zip(self.contacts, sites, strict=True) if c.floor]
         self.falls = FallCheck(fall_limits or FallLimits(), robot.state_map.free_qpos, floor)
