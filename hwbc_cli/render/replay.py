@@ -158,7 +158,8 @@ def scenario_runs(folder: Path) -> list[Path]:
     """The run folders of a scenario folder (its subfolders holding run.json), in the paper's legend
     order; folders of variants the registry does not know come last, by name."""
     folder = Path(folder)
-    subs = sorted(p for p in folder.iterdir() if p.is_dir() and is_run_dir(p)) if folder.is_dir() else []
+    # a variant folder that is a symbolic link is not a run of this folder (it could point anywhere)
+    subs = sorted(p for p in folder.iterdir() if not p.is_symlink() and p.is_dir() and is_run_dir(p)) if folder.is_dir() else []  # fmt: skip
     known = [v.name for v in legend_order([p.name for p in subs if p.name in REGISTRY])]
     return [folder / v for v in known] + [p for p in subs if p.name not in REGISTRY]
 

@@ -41,7 +41,7 @@ def holder(folder: Path) -> dict[str, Any] | None:
     """Who holds the folder's lock now (its recorded pid, host, since, command), or None if free."""
     path = Path(folder) / LOCK_FILE
     try:
-        fd = os.open(path, os.O_RDONLY | os.O_CLOEXEC)
+        fd = os.open(path, os.O_RDONLY | os.O_CLOEXEC | os.O_NOFOLLOW)
     except OSError:
         return None
     try:
@@ -120,6 +120,14 @@ def check_usable(folder: Path) -> None:
         raise FolderUnusable(f"--out: {existing} is not a folder, so {folder} cannot be created")
     if not os.access(existing, os.W_OK | os.X_OK):
         raise FolderUnusable(f"--out: {existing} is not writable")
+    if (folder / LOCK_FILE).is_symlink():
+        raise FolderUnusable(_LINKED.format(folder=folder, lock=folder / LOCK_FILE))
+
+
+_LINKED = (
+    "--out {folder}: {lock} is a symbolic link; hwbc never writes through a link in its output "
+    "folder (it could point anywhere): remove it, or give another --out"
+)
 
 
 def _acquire(folder: Path) -> int:
@@ -127,9 +135,12 @@ def _acquire(folder: Path) -> int:
     created: list[Path] = []
     try:
         created = _make_folder(folder)
-        fd = os.open(folder / LOCK_FILE, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
+        # O_NOFOLLOW: a planted link `.hwbc-lock -> /victim` must not truncate or create its target
+        fd = os.open(folder / LOCK_FILE, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC | os.O_NOFOLLOW, 0o644)
     except OSError as exc:
         _remove(created)
+        if exc.errno == errno.ELOOP:
+            raise FolderUnusable(_LINKED.format(folder=folder, lock=folder / LOCK_FILE)) from None
         where = exc.filename or folder
         raise FolderUnusable(f"--out {folder}: cannot write there ({where}: {exc.strerror})") from None
     try:

@@ -36,7 +36,7 @@ import pandas as pd
 from hwbc_cli import __version__
 from hwbc_cli.experiment.loop import LOG_EVERY, Outcome
 from hwbc_cli.experiment.scenario import Scenario
-from hwbc_cli.results import provenance
+from hwbc_cli.results import confine, provenance
 from hwbc_cli.results.metrics import summarize
 from hwbc_cli.results.timeseries import FLOAT_FORMAT, TimeseriesWriter, read_timeseries, signals_held
 
@@ -77,19 +77,47 @@ def temporary_name(path: Path) -> Path:
     return path.with_name(f".{path.name}.tmp-{_writer_id()}-{secrets.token_hex(4)}")
 
 
-def write_atomic(path: Path, data: str | bytes) -> None:
-    """Write to a temporary file in the same folder, then rename: never a half-written file."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = temporary_name(path)
+def write_atomic(path: Path, data: str | bytes, root: Path | None = None) -> None:
+    """Write to a temporary file in the same folder, then rename: never a half-written file.
+
+    root: the output folder `path` lies in; the folders between root and path are created and
+    reached without following a symbolic link (results/confine.py: LinkRefused), and a `path` that
+    is a link is replaced, never written through. None: the user named `path` itself, which may
+    lie anywhere (its folder is created as before)."""
+    path = Path(path)
+    if root is None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        root = path.parent
+    body = data.encode() if isinstance(data, str) else data
+    with confine.folder_fd(root, path.parent) as dfd:
+        tmp = temporary_name(path).name
+        try:
+            with signals_held():  # an interruption waits for the rename
+                _write_and_rename(dfd, tmp, path, body)
+        except BaseException:  # also KeyboardInterrupt: no temporary file is left behind
+            with contextlib.suppress(OSError):
+                os.unlink(tmp, dir_fd=dfd)
+            raise
+
+
+def _write_and_rename(dfd: int, tmp: str, path: Path, body: bytes) -> None:
+    """tmp (a new file in the folder dfd) holds body, synced, then is renamed to path's name; an
+    OSError names path (a full disk: the one-line message says which file)."""
     try:
-        with signals_held(), open(tmp, "wb") as fh:  # an interruption waits for the rename
-            fh.write(data.encode() if isinstance(data, str) else data)
-            fh.flush()
-            os.fsync(fh.fileno())
-            os.replace(tmp, path)
-    except BaseException:  # also KeyboardInterrupt: no temporary file is left behind
-        tmp.unlink(missing_ok=True)
-        raise
+        fd = os.open(tmp, _NEW_FILE, 0o644, dir_fd=dfd)
+        try:
+            view = memoryview(body)
+            while view:
+                view = view[os.write(fd, view) :]
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+        os.replace(tmp, path.name, src_dir_fd=dfd, dst_dir_fd=dfd)
+    except OSError as exc:
+        raise OSError(exc.errno, exc.strerror, str(path)) from None
+
+
+_NEW_FILE = os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW | os.O_CLOEXEC
 
 
 class ResultsStore:
@@ -102,20 +130,24 @@ class ResultsStore:
     def run_dir(self, scenario: str, variant: str) -> Path:
         return self.root / scenario / variant
 
+    def check_run_dir(self, scenario: str, variant: str) -> None:
+        """LinkRefused if the run's folder, or its scenario's, is a symbolic link or a file (checked for
+        every run of a batch before the first starts: nothing is written then)."""
+        confine.check(self.root, self.run_dir(scenario, variant))
+
     def begin(self, scenario: Scenario, variant: str) -> TimeseriesWriter:
         """Before a run starts: an older run's files in its folder never survive a new start, the
         scenario's summary and figure go until `finish` rebuilds them (no summary that disagrees
         with the folders), and run.json says `running`. Returns the time series' writer (the run
         loop's sink)."""
-        folder = self.run_dir(scenario.name, variant)
-        folder.mkdir(parents=True, exist_ok=True)
+        folder = confine.ensure_dir(self.root, self.run_dir(scenario.name, variant))  # no link on the way
         for stale in (*RUN_FILES, *RENDERED, *(f.name for f in folder.glob(".*.tmp*"))):
-            (folder / stale).unlink(missing_ok=True)
+            confine.unlink(self.root, folder / stale)
         for stale in (*SCENARIO_FILES, "video.mp4"):  # the side-by-side video shows this run too
-            (folder.parent / stale).unlink(missing_ok=True)
+            confine.unlink(self.root, folder.parent / stale)
         identity = self._begun[(scenario.name, variant)] = _identity(scenario, variant, time.time())
         info = {"status": "running", "reason": "", **identity}
-        write_atomic(folder / "run.json", json.dumps(info, indent=2) + "\n")
+        write_atomic(folder / "run.json", json.dumps(info, indent=2) + "\n", self.root)
         return TimeseriesWriter(folder / "timeseries.csv")
 
     def write(self, out: Outcome) -> RunRecord:
@@ -123,10 +155,12 @@ class ResultsStore:
         folder = self.run_dir(out.scenario.name, out.variant)
         if out.timeseries is not None:
             write_atomic(
-                folder / "timeseries.csv", out.timeseries.to_csv(index=False, float_format=FLOAT_FORMAT)
+                folder / "timeseries.csv",
+                out.timeseries.to_csv(index=False, float_format=FLOAT_FORMAT),
+                self.root,
             )
         identity = self._begun.pop((out.scenario.name, out.variant), None)
-        write_atomic(folder / "run.json", json.dumps(run_info(out, identity), indent=2) + "\n")
+        write_atomic(folder / "run.json", json.dumps(run_info(out, identity), indent=2) + "\n", self.root)
         touched = tuple(out.joint_limits.get("touched", {}))
         return RunRecord(out.scenario.name, out.variant, out.status, out.reason, folder, touched)
 
@@ -151,19 +185,20 @@ class ResultsStore:
             frames.append(stats)
         summary = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
         if frames:
-            write_atomic(folder / "summary.csv", summary.to_csv(index=False, float_format=FLOAT_FORMAT))
+            text = summary.to_csv(index=False, float_format=FLOAT_FORMAT)
+            write_atomic(folder / "summary.csv", text, self.root)
             for ext, data in scenario_figure(scenario, series).items():
-                write_atomic(folder / f"figure.{ext}", data)
+                write_atomic(folder / f"figure.{ext}", data, self.root)
         else:  # nothing of this configuration left: an older summary or figure would mislead
             for name in SCENARIO_FILES:
-                (folder / name).unlink(missing_ok=True)
+                confine.unlink(self.root, folder / name)
         return summary
 
     def discard_summary(self, scenario: str) -> None:
         """Remove a scenario's summary.csv and figures (a rebuild that did not finish)."""
         for name in SCENARIO_FILES:
-            with contextlib.suppress(OSError):
-                (self.root / scenario / name).unlink(missing_ok=True)
+            with contextlib.suppress(OSError, confine.LinkRefused):
+                confine.unlink(self.root, self.root / scenario / name)
 
     def sources(self, scenario: Scenario) -> tuple[dict[str, dict[str, Any]], dict[str, str]]:
         """The variant folders `finish` uses ({variant: run.json}) and those it leaves out
@@ -173,7 +208,10 @@ class ResultsStore:
         excluded: dict[str, str] = {}
         for variant in scenario.variants:
             vdir = folder / variant
-            if not all((vdir / f).is_file() for f in RUN_FILES):
+            if vdir.is_symlink() or folder.is_symlink():  # never read through a link (results/confine.py)
+                excluded[variant] = "a symbolic link (hwbc reads no run through a link)"
+                continue
+            if not all((vdir / f).is_file() and not (vdir / f).is_symlink() for f in RUN_FILES):
                 continue
             try:
                 info = json.loads((vdir / "run.json").read_text())

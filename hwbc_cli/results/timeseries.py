@@ -69,6 +69,9 @@ def signals_held() -> Iterator[None]:
             signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
+_FLAGS = os.O_WRONLY | os.O_CREAT | os.O_TRUNC | os.O_CLOEXEC | os.O_NOFOLLOW  # never through a link
+
+
 class TimeseriesWriter:
     """Streams one run's rows into `path` (truncated at open). `rows` counts the rows written."""
 
@@ -82,7 +85,7 @@ class TimeseriesWriter:
     def open(self, columns: list[str]) -> None:
         if list(columns[-len(LABELS) :]) != list(LABELS):
             raise ValueError(f"timeseries: the last columns must be {LABELS}, got {columns[-len(LABELS) :]}")
-        self._fd = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | os.O_CLOEXEC, 0o644)
+        self._fd = os.open(self.path, _FLAGS, 0o644)
         with signals_held():
             self._write((",".join(_field(c) for c in columns) + "\n").encode())
 

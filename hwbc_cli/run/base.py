@@ -71,8 +71,10 @@ def run_batch(
     todo = [j if isinstance(j, Job) else Job(*j) for j in jobs]
     ex = executor_for(executor) if isinstance(executor, int) else executor
     with folder_lock(out):
-        records = ex.run(todo, out, on_progress or (lambda key, f: None))
         store = ResultsStore(out)
+        for j in todo:  # a link planted in the folder is refused before any run starts
+            store.check_run_dir(j.scenario.name, j.variant)
+        records = ex.run(todo, out, on_progress or (lambda key, f: None))
         scenarios = {j.scenario.name: j.scenario for j in reversed(todo)}  # the first of each name
         name = ""
         try:
