@@ -235,16 +235,35 @@ def field_name(path: str) -> str:
     return _INDEX_RE.sub("", path).rsplit(".", 1)[-1]
 
 
-def show(node: Node) -> str:
-    """How a node looks in an error message."""
+def _own_format(node: Node, allowed: Sequence[str]) -> bool:
+    """Whether a file's top node looks like hwbc's own format: a mapping with at least one allowed key
+    written in the file (not made by --set). Only then do messages quote its keys and values: the
+    content of another file (a sweep or a robot.yaml pointing at /etc/shadow) is never echoed."""
+    if not isinstance(node, MappingNode):
+        return False
+    written = [k for k, _ in node.value if k.start_mark.name != SET]
+    return not written or any(isinstance(k, ScalarNode) and k.value in allowed for k in written)
+
+
+_KINDS = {"null": "null", "bool": "a boolean", "int": "an integer", "float": "a number", "str": "a string"}
+
+
+def _kind(node: Node) -> str:
+    """What a node is, without its value: a mapping, a list, a string, null..."""
     if isinstance(node, MappingNode):
         return "a mapping"
     if isinstance(node, SequenceNode):
         return "a list"
-    text = node.value if len(node.value) <= 40 else node.value[:37] + "..."
     kind = node.tag.removeprefix(_TAG)
-    names = {"null": "null", "bool": "a boolean", "int": "an integer", "float": "a number", "str": "a string"}
-    return f"{names.get(kind, 'a value tagged ' + node.tag)} {text!r}" if kind != "null" else "null"
+    return _KINDS.get(kind, "a value tagged " + node.tag)
+
+
+def show(node: Node) -> str:
+    """How a node looks in an error message."""
+    if not isinstance(node, ScalarNode) or node.tag == _TAG + "null":
+        return _kind(node)
+    text = node.value if len(node.value) <= 40 else node.value[:37] + "..."
+    return f"{_kind(node)} {text!r}"
 
 
 class NodeReader:
@@ -253,6 +272,7 @@ class NodeReader:
     error: type[HwbcError] = ScenarioError  # what fail() raises
     collect = False  # True: note every problem and go on (see the module docstring); False: stop at the first
     with_lines = True  # messages name the line (False for a tree made from a Python dict)
+    kind = "hwbc"  # the file's kind in words: "scenario", "robot", "sweep"
 
     def __init__(self, file: str) -> None:
         self.file = file
@@ -300,6 +320,10 @@ class NodeReader:
     ) -> dict[str, Node]:
         """The entries with allowed keys; a bad key is a problem (skipped if the reader collects), and so
         is a missing required key (then absent from the result)."""
+        if not path and self.with_lines and not _own_format(node, allowed):
+            got = "a mapping with none of them" if isinstance(node, MappingNode) else _kind(node)
+            self.fail(node, path, f"not a {self.kind} file: expected a mapping with keys such as "
+                      f"{', '.join(allowed[:4])}, got {got} (nothing of it is shown: it may be anyone's file)")  # fmt: skip
         if not isinstance(node, MappingNode):
             self.fail(node, path, f"expected a mapping with keys {', '.join(allowed)}, got {show(node)}")
         out: dict[str, Node] = {}

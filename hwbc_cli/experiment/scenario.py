@@ -629,6 +629,7 @@ class _Reader(NodeReader):
     """Walks the composed node tree of a scenario file; every node keeps its line for the error message.
     It collects: a bad value is noted and a placeholder stands in, so every section is still checked."""
 
+    kind = "scenario"
     collect = True
 
     def __init__(self, file: str, robots_dir: Path, robot: str | None = None) -> None:

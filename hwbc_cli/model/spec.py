@@ -99,6 +99,8 @@ class RobotSpec:
     standing_posture: dict[str, float]
     lines: dict[str, int] = field(repr=False)  # field path → line in robot.yaml
     hand_payload: float | None = None  # kg: the load per hand of the paper's load experiments, if given
+    # every other file the two MJCF files load (includes, meshes, textures...), in the robot folder
+    extra_files: tuple[Path, ...] = field(default=(), repr=False)
 
     def where(self, path: str) -> str:
         """``file:line: path`` for a message about a field of this file."""
@@ -107,9 +109,10 @@ class RobotSpec:
 
     @cached_property
     def digest(self) -> str:
-        """sha256 over robot.yaml, the robot file and the scene file: what a run's results depend on."""
+        """sha256 over robot.yaml, the robot file, the scene file and every file they include or load
+        (`extra_files`): what a run's results depend on."""
         h = hashlib.sha256()
-        for p in (self.path, self.robot_file, self.scene_file):
+        for p in (self.path, self.robot_file, self.scene_file, *self.extra_files):
             h.update(p.read_bytes())
         return h.hexdigest()[:16]
 
@@ -159,12 +162,14 @@ def load_spec(name: str, root: Path | None = None) -> RobotSpec:
         raise ModelError(f"unknown robot '{name[:40]}' (robots in {root}: {known})")
     if not path.exists():
         raise ModelError(f"{path}: no such file (a robot folder holds its robot.yaml)")
+    if not _outside_allowed() and not _inside(path.parent, path):
+        raise ModelError(f"{path}: a link to a file outside the robot folder {path.parent} ({_ALLOW})")
     try:  # the spec of these very bytes was read before: YAML's parser is most of a robot's load
         key = (str(path.resolve()), name, path.read_bytes())
     except OSError:  # compose_file says why
         key = None
-    if key is not None and (spec := _SPECS.get(key)) is not None:
-        return spec
+    if key is not None and (hit := _SPECS.get(key)) is not None and hit[1] == _contents(hit[0]):
+        return hit[0]  # robot.yaml and every file it loads are as they were
     node = compose_file(path, str(path), MAX_BYTES, ModelError)
     if node is None:
         raise ModelError(f"{path}:1: (top level): the file is empty; expected keys {', '.join(_REQUIRED)}")
@@ -172,15 +177,25 @@ def load_spec(name: str, root: Path | None = None) -> RobotSpec:
     if key is not None and len(key[2]) <= MAX_BYTES:
         if len(_SPECS) >= 16:  # a few robots per process; the oldest goes
             del _SPECS[next(iter(_SPECS))]
-        _SPECS[key] = spec
+        _SPECS[key] = (spec, _contents(spec))
     return spec
 
 
-_SPECS: dict[tuple[str, str, bytes], RobotSpec] = {}  # load_spec's: (file, name, its bytes) → spec
+def _contents(spec: RobotSpec) -> tuple[bytes, ...] | None:
+    """The bytes of every file a spec loads besides robot.yaml (None if one cannot be read)."""
+    try:
+        return tuple(p.read_bytes() for p in (spec.robot_file, spec.scene_file, *spec.extra_files))
+    except OSError:
+        return None
+
+
+# load_spec's: (file, name, its bytes) → (spec, the bytes of the files it loads)
+_SPECS: dict[tuple[str, str, bytes], tuple[RobotSpec, tuple[bytes, ...] | None]] = {}
 
 
 class _SpecReader(NodeReader):
     error = ModelError
+    kind = "robot"
 
     def __init__(self, file: str) -> None:
         super().__init__(file)
@@ -201,6 +216,8 @@ class _SpecReader(NodeReader):
         files = {}
         for key in ("robot_file", "scene_file"):
             files[key] = folder / self.string(top[key], key)
+            if not _outside_allowed() and not _inside(folder, files[key]):
+                self.fail(top[key], key, f"{files[key]} is outside the robot folder {folder} ({_ALLOW})")
             if not files[key].is_file():
                 self.fail(top[key], key, f"no such file {files[key]}")
         frames = {}
@@ -220,6 +237,7 @@ class _SpecReader(NodeReader):
             standing_posture=self.table(top, "standing_posture", None),
             lines=self.lines,
             hand_payload=self.payload(top["hand_payload"]) if "hand_payload" in top else None,
+            extra_files=loaded_files(folder, (files["robot_file"], files["scene_file"])),
         )
 
     def payload(self, node: Node) -> float:
@@ -282,6 +300,75 @@ class _SpecReader(NodeReader):
             j: self.number(self._mark(v, join(key, j)), join(key, j), low, strict=low is not None)
             for j, v in self.mapping(node, key, names, what="joint").items()
         }
+
+
+OUTSIDE_ENV = "HWBC_ROBOT_FILES_OUTSIDE"  # =1: a robot's files may lie outside its folder
+_ALLOW = f"a robot's files stay in its folder; {OUTSIDE_ENV}=1 allows files elsewhere"
+_DIRS = ("meshdir", "texturedir", "assetdir")  # <compiler> attributes: folders of the asset files
+
+
+def _outside_allowed() -> bool:
+    return os.environ.get(OUTSIDE_ENV, "") == "1"
+
+
+def _inside(folder: Path, path: Path) -> bool:
+    """Whether path, with every link resolved, lies in folder (links resolved too)."""
+    root, real = os.path.realpath(folder), os.path.realpath(path)
+    return real == root or real.startswith(root + os.sep)
+
+
+def _starts(path: Path) -> list[tuple[str, dict[str, str], int]]:
+    """(tag, attributes, line) of every element of an XML file (malformed: no elements; the
+    well-formedness check of check_mjcf_names names the file)."""
+    import xml.parsers.expat
+
+    out: list[tuple[str, dict[str, str], int]] = []
+    parser = xml.parsers.expat.ParserCreate()
+    parser.StartElementHandler = lambda tag, attrs: out.append((tag, attrs, parser.CurrentLineNumber))
+    try:
+        with open(path, "rb") as fh:
+            parser.ParseFile(fh)
+    except (OSError, xml.parsers.expat.ExpatError):
+        return []
+    return out
+
+
+def loaded_files(folder: Path, mains: tuple[Path, ...]) -> tuple[Path, ...]:
+    """Every file the MJCF files `mains` include or load (meshes, textures, height fields, skins, of
+    them and of their includes), that exists, sorted, without the mains. Each must lie in the robot
+    folder (links resolved) unless HWBC_ROBOT_FILES_OUTSIDE=1: ModelError ``file:line`` otherwise. A
+    name is checked against every folder an engine may resolve it from (the including file's, the
+    main file's, meshdir, texturedir, assetdir)."""
+    found: set[Path] = set()
+    for main in mains:
+        todo, seen = [main], set[Path]()
+        while todo and len(seen) < 64:
+            xml = todo.pop()
+            if xml in seen:
+                continue
+            seen.add(xml)
+            elements = _starts(xml)
+            dirs = [main.parent / a[k] for t, a, _ in elements if t == "compiler" for k in _DIRS if a.get(k)]
+            for tag, attrs, line in elements:
+                for key, value in attrs.items():
+                    if tag == "compiler" and key in _DIRS:
+                        _confined(folder, xml, line, f'{key}="{value}"', [main.parent / value])
+                    elif key.startswith("file") and value:
+                        bases = [xml.parent, main.parent, *dirs]
+                        _confined(folder, xml, line, f'<{tag} {key}="{value}">', [b / value for b in bases])
+                        found.update(p for b in bases if (p := b / value).is_file())
+                        if tag == "include":
+                            todo += [p for b in (xml.parent, main.parent) if (p := b / value).is_file()]
+    resolved = {Path(os.path.realpath(p)) for p in found} - {Path(os.path.realpath(m)) for m in mains}
+    return tuple(sorted(resolved))
+
+
+def _confined(folder: Path, xml: Path, line: int, what: str, candidates: list[Path]) -> None:
+    if _outside_allowed():
+        return
+    for p in candidates:
+        if not _inside(folder, p):
+            raise ModelError(f"{xml}:{line}: {what} points outside the robot folder {folder} ({_ALLOW})")
 
 
 def check_mjcf_names(spec: RobotSpec) -> None:
