@@ -935,6 +935,7 @@ def push_limit(
 
     _logging(debug)
     try:
+        pushlimit.check_options(first, tol, rel_tol)
         for v in variant or []:
             get_variant(v)
         for d in direction or []:

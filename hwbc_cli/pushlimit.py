@@ -63,8 +63,9 @@ def bisect_threshold(
     max(abs_tol, rel_tol · survived): `first` is the first value tried; while it survives the value
     doubles (up to max_value), then the bracket [survived, failed] is halved. 0 counts as surviving
     (no push) without an evaluation."""
-    if not 0.0 < first <= max_value or abs_tol <= 0.0 or rel_tol < 0.0:
-        raise ValueError(f"bisect_threshold: need 0 < first <= max_value and tolerances > 0, got {first}")
+    if not (0.0 < first <= max_value and 0.0 < abs_tol < math.inf and 0.0 <= rel_tol < 1.0):
+        raise ValueError(f"bisect_threshold: need 0 < first <= max_value ({max_value:g}), 0 < abs_tol < inf and "
+                         f"0 <= rel_tol < 1, got first {first:g}, abs_tol {abs_tol:g}, rel_tol {rel_tol:g}")  # fmt: skip
     evaluations: list[tuple[float, bool]] = []
 
     def test(x: float) -> bool:
@@ -88,6 +89,19 @@ def bisect_threshold(
         else:
             hi = mid
     return Threshold(lo, hi, evaluations)
+
+
+def check_options(first: float, abs_tol: float, rel_tol: float) -> None:
+    """`hwbc push-limit`'s --first, --tol and --rel-tol as bisect_threshold needs them; HwbcError (one
+    line naming the option) otherwise."""
+    if not 0.0 < first <= MAX_IMPULSE:  # also NaN
+        raise HwbcError(
+            f"--first: {first:g} N·s must be > 0 and <= {MAX_IMPULSE:g} (the first impulse tried)"
+        )
+    if not 0.0 < abs_tol < math.inf:
+        raise HwbcError(f"--tol: {abs_tol:g} N·s must be > 0 and finite (the bracket's final width)")
+    if not 0.0 <= rel_tol < 1.0:
+        raise HwbcError(f"--rel-tol: {rel_tol:g} must be >= 0 and < 1 (a fraction of the impulse survived)")
 
 
 @dataclass(frozen=True)
