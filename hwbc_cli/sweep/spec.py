@@ -74,6 +74,10 @@ RESERVED = ("sweep", "point_id", "scenario", "robot", "variant", "overrides", "q
 _SEED = Limits(0, 2**32 - 1, why="a 32-bit seed")
 _SAMPLES = Limits(1, MAX_TASKS, why="points; more is a typo")
 _COUNT = Limits(1, MAX_COUNT, why="values of one axis")
+_PLAIN_TAGS = frozenset(
+    "tag:yaml.org,2002:" + t for t in ("null", "bool", "int", "float", "str", "seq", "map")
+)
+_BAD = object()  # a `set` value that was refused (noted)
 
 
 class SweepError(ScenarioError):
@@ -208,7 +212,9 @@ class _Reader(NodeReader):
                 self.note(
                     top["set"], join("set", a.path), f"also swept by axis {a.name!r}: set it in one place"
                 )
-        lines.update({k: top[k].start_mark.line + 1 for k in ("variants", "scenarios", "robots") if k in top})
+        lines.update(
+            {k: top[k].start_mark.line + 1 for k in ("variants", "scenarios", "robots", "axes") if k in top}
+        )
         self.raise_problems()
         return SweepSpec(path, name, desc, tuple(files), tuple(robots) if robots else None, variants, fixed,
                          sampling, samples, seed, bool(keep), tuple(axes), text, lines)  # fmt: skip
@@ -278,7 +284,9 @@ class _Reader(NodeReader):
                 continue
             if key in out:
                 self.note(k, join("set", key), "duplicate key")
-            out[key] = _construct(v)
+            value = self.attempt(_BAD, self.value, v, join("set", key))
+            if value is not _BAD:
+                out[key] = value
             lines[f"set.{key}"] = v.start_mark.line + 1
         return out, lines
 
@@ -330,7 +338,7 @@ class _Reader(NodeReader):
             items = self.sequence(g, gp, "values")
             if not items:
                 self.fail(g, gp, "must not be empty")
-            vals = tuple(_construct(x) for x in items)
+            vals = tuple(self.value(x, join(gp, i)) for i, x in enumerate(items))
             if scale and not all(_is_number(v) for v in vals):
                 self.fail(g, gp, "scale: true needs numbers (the factors)")
             return Axis(name, path, kind, vals, scale=scale, line=line,
@@ -364,6 +372,23 @@ class _Reader(NodeReader):
         if kind == "logspace" and (lo <= 0 or hi <= 0):
             self.fail(node, path, "start and stop must be > 0 (a log scale)")
         return lo, hi, n
+
+    def value(self, node: Node, path: str) -> Any:
+        """A plain YAML value (null, booleans, numbers, strings, lists and mappings of them); any other
+        tag (`!!python/object/apply:...`, `!!binary`, a timestamp) is refused at its line, never made."""
+        todo = [(node, path)]
+        while todo:
+            n, p = todo.pop()
+            if n.tag not in _PLAIN_TAGS:
+                tag = n.tag.replace("tag:yaml.org,2002:", "!!")
+                self.fail(n, p, f"the YAML tag {tag[:60]} is not allowed here (plain values only: numbers, strings, "
+                          "true/false, null, lists and mappings)")  # fmt: skip
+            if isinstance(n, SequenceNode):
+                todo += [(x, join(p, i)) for i, x in enumerate(n.value)]
+            elif isinstance(n, MappingNode):
+                todo += [(x, join(p, str(k.value) if isinstance(k, ScalarNode) else "?")) for k, v in n.value
+                         for x in (k, v)]  # fmt: skip
+        return _construct(node)
 
     def axis_path(self, node: Node, where: str, path: str) -> None:
         if path.count("[*]") > 1:
@@ -565,9 +590,14 @@ def points(spec: SweepSpec, revision: str) -> list[Point]:
     them; runner.bisect makes the rest), every one resolved: SweepError lists every bad one."""
     out: list[Point] = []
     problems: list[str] = []
+    bs = bases(spec)
+    n = task_count(spec, bs)  # from the axes' lengths: nothing is made or resolved for a sweep too large
+    if n > MAX_TASKS:
+        raise SweepError(f"{spec.file}:{spec.lines.get('axes', 1)}: axes: {n} runs (points × variants) is more "
+                         f"than {MAX_TASKS}: fewer values, or a random sweep (sampling: random, samples: N)")  # fmt: skip
     grid = grid_values(spec)
     bis = spec.bisect_axis
-    for base in bases(spec):
+    for base in bs:
         for row in grid:
             values = {k: v for k, (v, _) in row.items()}
             lines = {k: ln for k, (_, ln) in row.items()}
@@ -584,10 +614,16 @@ def points(spec: SweepSpec, revision: str) -> list[Point]:
                     problems += e.problems
     if problems:
         raise SweepError(*dict.fromkeys(problems))
-    n = sum(len(p.variants(spec.variants)) for p in out)
-    if n > MAX_TASKS:
-        raise SweepError(f"{spec.file}: axes: {n} runs (points × variants) is more than {MAX_TASKS}")
     return out
+
+
+def task_count(spec: SweepSpec, bs: Sequence[Base]) -> int:
+    """The runs `points` would plan (points × variants; bisect: both ends of every bracket), counted
+    from the axes' lengths without making any point: grid rows (the product of the grid axes' value
+    counts, or `samples`) × bracket ends × each base's variants."""
+    rows = spec.samples if spec.sampling == "random" else math.prod(len(a.values) for a in spec.grid_axes)
+    ends = 2 if spec.bisect_axis is not None else 1
+    return sum(rows * ends * len(spec.variants or b.scenario.variants) for b in bs)
 
 
 def group_key(base: Base, values: dict[str, Any]) -> str:
