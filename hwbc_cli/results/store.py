@@ -27,6 +27,7 @@ import socket
 import time
 import uuid
 from dataclasses import dataclass
+from datetime import datetime
 from pathlib import Path
 from typing import Any
 
@@ -129,6 +130,22 @@ class ResultsStore:
 
     def run_dir(self, scenario: str, variant: str) -> Path:
         return self.root / scenario / variant
+
+    def recorded(self, scenario: str, variant: str, since: float) -> RunRecord | None:
+        """The record of a run as its run.json tells it, if that run started at `since` or later (a
+        run.json of an earlier batch, or none: None). A run still `running` whose process is gone
+        reads `interrupted` (run_status)."""
+        folder = self.run_dir(scenario, variant)
+        try:
+            confine.check(self.root, folder)
+            info = json.loads((folder / "run.json").read_text())
+            started = datetime.strptime(str(info.get("started")), "%Y-%m-%dT%H:%M:%S%z").timestamp()
+            touched = tuple(info.get("joint_limits", {}).get("touched", {}))
+        except (OSError, ValueError, AttributeError, TypeError, confine.LinkRefused):
+            return None
+        if started < math.floor(since):
+            return None
+        return RunRecord(scenario, variant, *run_status(info), folder, touched)
 
     def check_run_dir(self, scenario: str, variant: str) -> None:
         """LinkRefused if the run's folder, or its scenario's, is a symbolic link or a file (checked for

@@ -8,6 +8,7 @@ import multiprocessing as mp
 import queue as queue_mod
 import signal
 import threading
+import time
 from collections.abc import Sequence
 from concurrent.futures import Future
 from concurrent.futures import ProcessPoolExecutor as _Pool
@@ -75,10 +76,11 @@ class ProcessPoolExecutor:
             if main_thread:
                 for sig in old:
                     signal.signal(sig, lambda signum, frame: signals.append(signum))
+        since = time.time()
         try:
-            with pool:
+            with pool:  # leaving it waits for every worker process, also those of a broken pool
                 _wait(futures, q, stop_event, signals, notify)
-                return _collect(jobs, futures, out)
+            return _collect(jobs, futures, out, since)
         finally:
             for sig, handler in old.items():
                 signal.signal(sig, handler)
@@ -103,20 +105,26 @@ def _wait(futures: list[Future], q: Any, stop_event: Any, signals: list[int], no
             break
 
 
-def _collect(jobs: Sequence[Job], futures: list[Future], out: Path) -> list[RunRecord]:
-    """One record per job that ran (a worker that died still gives one, status `error`)."""
+def _collect(jobs: Sequence[Job], futures: list[Future], out: Path, since: float) -> list[RunRecord]:
+    """One record per job that ran. When a worker process died (the OOM killer, a SIGKILL), the pool
+    breaks and every future fails alike: each run is then reported from what it wrote (a run that
+    finished is `ok` or `fell` as on disk, the killed one `interrupted`), and a run that never started
+    in this batch is `error`, 'not started', so a rerun completes it."""
     records: list[RunRecord] = []
+    store = ResultsStore(out)
     for job, f in zip(jobs, futures, strict=True):
         if f.cancelled():
             continue
         try:
             rec = f.result()
-        except Exception as exc:  # the worker process itself died
-            log.error("run %s: worker failed: %s", job.key, exc)
-            folder = ResultsStore(out).run_dir(job.scenario.name, job.variant)
-            rec = RunRecord(
-                job.scenario.name, job.variant, "error", f"worker failed: {type(exc).__name__}: {exc}", folder
-            )
+        except Exception as exc:  # the pool broke: a worker process died
+            rec = store.recorded(job.scenario.name, job.variant, since)
+            if rec is None:
+                why = f"not started: the process pool broke ({type(exc).__name__}: a worker process died, "
+                rec = RunRecord(job.scenario.name, job.variant, "error", why + "e.g. out of memory); rerun it",
+                                store.run_dir(job.scenario.name, job.variant))  # fmt: skip
+            if rec.status != "ok":
+                log.error("run %s: %s: %s", job.key, rec.status, rec.reason)
         if rec is not None:
             records.append(rec)
     return records
