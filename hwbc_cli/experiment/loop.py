@@ -378,9 +378,11 @@ def _close(out: Outcome, run: _Run) -> None:
             if run.sink is not None:
                 run.sink.close()
     except Exception as exc:
-        why = f"writing the time series failed: {type(exc).__name__}: {exc}"
-        out.reason = f"{out.reason}; then {why}" if out.reason else f"{why} (t = {run.plant.t:.3f} s)"
         out.status = "error"
+        if isinstance(exc, OSError) and exc.strerror and exc.strerror in out.reason:
+            return  # the same failure again (a full disk): the reason says it already
+        why = f"writing the time series failed: {_describe(exc)}"
+        out.reason = f"{out.reason}; then {why}" if out.reason else f"{why} (t = {run.plant.t:.3f} s)"
         out.traceback = out.traceback or traceback.format_exc()
 
 
@@ -390,8 +392,17 @@ def _failed(out: Outcome, exc: Exception, run: _Run | None) -> None:
         return
     log.debug("run %s/%s failed", out.scenario.name, out.variant, exc_info=True)
     where = f" at t = {run.plant.t:.3f} s" if run is not None else ""
-    out.status, out.reason = "error", f"{type(exc).__name__}{where}: {exc}"
+    if isinstance(exc, OSError) and exc.strerror:  # a full disk: the rows written before it stay
+        out.status, out.reason = "error", f"{exc.strerror}{where}: {exc.filename} (the rows before are kept)"
+    else:
+        out.status, out.reason = "error", f"{type(exc).__name__}{where}: {exc}"
     out.traceback = traceback.format_exc()
+
+
+def _describe(exc: Exception) -> str:
+    if isinstance(exc, OSError) and exc.strerror:
+        return f"{exc.strerror}: {exc.filename}"
+    return f"{type(exc).__name__}: {exc}"
 
 
 def _interrupted(out: Outcome, exc: KeyboardInterrupt, run: _Run | None) -> None:

@@ -17,6 +17,7 @@ Every file is written atomically through a temporary name unique to host, proces
 from __future__ import annotations
 
 import contextlib
+import errno
 import hashlib
 import json
 import logging
@@ -44,6 +45,7 @@ from hwbc_cli.results.timeseries import FLOAT_FORMAT, TimeseriesWriter, read_tim
 log = logging.getLogger(__name__)
 __all__ = ["FLOAT_FORMAT", "ResultsStore", "RunRecord", "run_status", "scenario_hash", "write_atomic"]
 RUN_FILES = ("timeseries.csv", "run.json")
+ROOM = 4096  # bytes of blanks after a `running` run.json: the outcome fits there when the disk is full
 SCENARIO_FILES = ("summary.csv", "figure.png", "figure.pdf")
 RENDERED = ("video.mp4", "contacts.png")  # made from a run by `hwbc render`: stale once it reruns
 
@@ -164,7 +166,8 @@ class ResultsStore:
             confine.unlink(self.root, folder.parent / stale)
         identity = self._begun[(scenario.name, variant)] = _identity(scenario, variant, time.time())
         info = {"status": "running", "reason": "", **identity}
-        write_atomic(folder / "run.json", json.dumps(info, indent=2) + "\n", self.root)
+        # trailing blanks (still JSON): room to record the outcome in place if the disk fills up
+        write_atomic(folder / "run.json", json.dumps(info, indent=2) + "\n" + " " * ROOM + "\n", self.root)
         return TimeseriesWriter(folder / "timeseries.csv")
 
     def write(self, out: Outcome) -> RunRecord:
@@ -177,9 +180,35 @@ class ResultsStore:
                 self.root,
             )
         identity = self._begun.pop((out.scenario.name, out.variant), None)
-        write_atomic(folder / "run.json", json.dumps(run_info(out, identity), indent=2) + "\n", self.root)
         touched = tuple(out.joint_limits.get("touched", {}))
+        try:
+            write_atomic(folder / "run.json", json.dumps(run_info(out, identity), indent=2) + "\n", self.root)
+        except OSError as exc:
+            if exc.errno not in (errno.ENOSPC, errno.EDQUOT) or identity is None:
+                raise
+            reason = f"{out.reason}; " if out.reason else ""
+            reason += f"run.json holds the outcome only: {exc.strerror} ({exc.filename})"
+            status = "error" if out.status == "ok" else out.status
+            self._record_in_place(folder / "run.json", {**identity, "status": status, "reason": reason,
+                                                        "t_end": round(out.t_end, 6) if math.isfinite(out.t_end) else None})  # fmt: skip
+            return RunRecord(out.scenario.name, out.variant, status, reason, folder, touched)
         return RunRecord(out.scenario.name, out.variant, out.status, out.reason, folder, touched)
+
+    def _record_in_place(self, path: Path, info: dict[str, Any]) -> None:
+        """The outcome written over the `running` run.json in place, into the room `begin` left (a full
+        disk gives no block for a new file); OSError if it does not fit."""
+        text = json.dumps(info, separators=(",", ":")).encode() + b"\n"
+        with confine.folder_fd(self.root, path.parent, create=False) as dfd:
+            fd = os.open(path.name, os.O_WRONLY | os.O_NOFOLLOW | os.O_CLOEXEC, dir_fd=dfd)
+            try:
+                if len(text) > os.fstat(fd).st_size:
+                    raise OSError(errno.ENOSPC, "no room left in run.json for the outcome", str(path))
+                with signals_held():
+                    os.pwrite(fd, text, 0)
+                    os.ftruncate(fd, len(text))
+                    os.fsync(fd)
+            finally:
+                os.close(fd)
 
     def finish(self, scenario: Scenario) -> pd.DataFrame:
         """Rebuild DIR/<scenario>/summary.csv and the figure from the variant folders of this exact

@@ -11,6 +11,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Protocol
 
+from hwbc_cli.errors import HwbcError
 from hwbc_cli.experiment.scenario import Scenario
 from hwbc_cli.results.lock import folder_lock
 from hwbc_cli.results.store import ResultsStore, RunRecord
@@ -67,7 +68,8 @@ def run_batch(
     1, the local process pool otherwise), then rebuild each scenario's summary and figure.
 
     Holds the folder's lock throughout (results/lock.py: FolderBusy if another process writes it).
-    An interruption while the summaries are rebuilt raises BatchInterrupted."""
+    An interruption while the summaries are rebuilt raises BatchInterrupted; a summary that could not
+    be written (a full disk) raises SummariesFailed once every scenario was tried."""
     todo = [j if isinstance(j, Job) else Job(*j) for j in jobs]
     ex = executor_for(executor) if isinstance(executor, int) else executor
     with folder_lock(out):
@@ -76,19 +78,32 @@ def run_batch(
             store.check_run_dir(j.scenario.name, j.variant)
         records = ex.run(todo, out, on_progress or (lambda key, f: None))
         scenarios = {j.scenario.name: j.scenario for j in reversed(todo)}  # the first of each name
-        name = ""
+        name, problems = "", []
         try:
             for name in dict.fromkeys(j.scenario.name for j in todo):
-                _finish(store, scenarios[name])
+                if why := _finish(store, scenarios[name]):
+                    problems.append(f"{name}: no summary and figures: {why}")
         except KeyboardInterrupt as exc:
             store.discard_summary(name)  # no summary without its figures, or figures without it
             log.warning("interrupted while writing the summaries and figures; the run folders are complete")
             raise BatchInterrupted(records, str(exc) or "SIGINT") from None
+    if problems:
+        raise SummariesFailed(records, problems)
     return records
 
 
-def _finish(store: ResultsStore, scenario: Scenario) -> None:
-    """One scenario's summary and figure; a failure is one line (no summary then), the batch goes on."""
+class SummariesFailed(HwbcError):
+    """A scenario's summary and figures could not be written (each problem one line, logged as it
+    happened); the runs' records are in `records`, the run folders are complete."""
+
+    def __init__(self, records: list[RunRecord], problems: list[str]) -> None:
+        super().__init__(*problems)
+        self.records = records
+
+
+def _finish(store: ResultsStore, scenario: Scenario) -> str:
+    """One scenario's summary and figure; a failure is one line (no summary then), the batch goes on.
+    Returns why it failed ("" if it did not)."""
     try:
         store.finish(scenario)
     except Exception as exc:  # a full disk, or a run folder that cannot be read back (damaged by hand)
@@ -97,3 +112,5 @@ def _finish(store: ResultsStore, scenario: Scenario) -> None:
             f"{exc.filename}: {exc.strerror}" if isinstance(exc, OSError) else f"{type(exc).__name__}: {exc}"
         )
         log.error("%s: no summary and figures: %s", scenario.name, why)
+        return why
+    return ""
