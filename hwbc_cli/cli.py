@@ -618,8 +618,24 @@ def sweep(
     ] = None,
     scheduler: Annotated[
         str | None,
-        typer.Option(help="an existing dask cluster, e.g. tcp://HOST:8786 (then --workers is theirs)"),
+        typer.Option(
+            help="an existing dask cluster, tls://HOST:PORT (with --tls-*) or tcp://HOST:PORT on a "
+            "trusted network only (README: multi-machine sweeps); then --workers is theirs"
+        ),
     ] = None,
+    tls_ca_file: Annotated[
+        Path | None, typer.Option("--tls-ca-file", help="tls:// scheduler: the CA certificate(s) (PEM)")
+    ] = None,
+    tls_cert: Annotated[
+        Path | None, typer.Option("--tls-cert", help="tls:// scheduler: this client's certificate (PEM)")
+    ] = None,
+    tls_key: Annotated[
+        Path | None, typer.Option("--tls-key", help="tls:// scheduler: this client's private key (PEM)")
+    ] = None,
+    dashboard: Annotated[
+        bool,
+        typer.Option("--dashboard", help="the local cluster's dask dashboard, on 127.0.0.1 (default: none)"),
+    ] = False,
     dry_run: Annotated[
         bool, typer.Option("--dry-run", help="resolve and list the points; run nothing")
     ] = False,
@@ -632,17 +648,22 @@ def sweep(
 
     Every point is resolved first (a bad axis path or value: exit 2, nothing written); workers must
     run the same git revision and packages (else exit 2); finished points are skipped, so a rerun
-    resumes. Exit 0: every point has a record (a fallen run is data); 1: interrupted or points lost
-    (rerun to complete them); 2: bad input."""
+    resumes. Exit 0: every point has a record (a fallen run is data); 1: interrupted or runs lost to
+    the cluster (rerun to complete them); 2: bad input, or a cluster that cannot be used."""
     from hwbc_cli.model.robot import load_robot, robots_dir
     from hwbc_cli.results.lock import check_usable
-    from hwbc_cli.sweep.cluster import WorkerMismatch
+    from hwbc_cli.sweep.cluster import WorkerMismatch, scheduler_address, security
     from hwbc_cli.sweep.runner import SweepInterrupted, plan, run_sweep
     from hwbc_cli.sweep.spec import describe, load_sweep
 
     _logging(debug)
     _handle_signals()
     try:
+        if scheduler is not None:
+            scheduler = scheduler_address(scheduler)
+            if dashboard:
+                raise HwbcError("--dashboard: only for the local cluster (an external scheduler has its own)")
+        sec = security(scheduler, tls_ca_file, tls_cert, tls_key)
         spec = load_sweep(sweep_file)
         points = plan(spec)
         for name in dict.fromkeys(p.robot for p in points):
@@ -664,15 +685,20 @@ def sweep(
     columns = (TextColumn(f"{spec.name[:24]:<24}"), BarColumn(), TextColumn("{task.completed:>4.0f}/{task.total:<4.0f}"),
                TextColumn("failed {task.fields[failed]} fell {task.fields[fell]} workers {task.fields[workers]}"),
                TimeElapsedColumn(), TextColumn("eta"), TimeRemainingColumn())  # fmt: skip
-    interrupted = ""
+    interrupted, shown = "", list[str]()  # shown: the dashboard address, once printed
     with Progress(*columns, console=err_console, disable=quiet or json_out) as bar:
         task = bar.add_task(spec.name, total=len(points), failed=0, fell=0, workers=0)
 
         def update(c: Any) -> None:
-            bar.update(task, total=c.total, completed=c.done, failed=c.failed, fell=c.fell, workers=c.workers)
+            bar.update(task, total=c.total, completed=c.done, failed=c.failed + c.lost, fell=c.fell,
+                       workers=c.workers)  # fmt: skip
+            if c.dashboard and not shown:
+                shown.append(c.dashboard)
+                _say("note", f"dashboard: {c.dashboard} (this machine only; anyone on it can read it)")
 
         try:
-            result = run_sweep(spec, out, workers=workers, scheduler=scheduler, notify=update, planned=points)
+            result = run_sweep(spec, out, workers=workers, scheduler=scheduler, security=sec, dashboard=dashboard,
+                               notify=update, planned=points)  # fmt: skip
         except (WorkerMismatch, HwbcError) as exc:
             raise _bad_input(exc, debug) from None
         except SweepInterrupted as exc:
@@ -681,15 +707,21 @@ def sweep(
     if json_out:
         typer.echo(json.dumps({"folder": str(out), "parquet": str(out / "sweep.parquet"), "runs": c.total,
                                "done": c.done, "skipped": c.skipped, "failed": c.failed, "fell": c.fell,
-                               "lost": result.lost, "interrupted": interrupted or None}, indent=2))  # fmt: skip
+                               "lost": result.lost, "lost_to_cluster": c.lost,
+                               "interrupted": interrupted or None}, indent=2))  # fmt: skip
     else:
+        lost = f", {c.lost} lost to the cluster" if c.lost else ""
         _say("note", f"{c.done} of {c.total} runs recorded ({c.skipped} found finished, {c.fell} fell, "
-                     f"{c.failed} failed); {out / 'sweep.parquet'}, report: {out / 'report.md'}")  # fmt: skip
+                     f"{c.failed} failed{lost}); {out / 'sweep.parquet'}, report: {out / 'report.md'}")  # fmt: skip
         if not quiet and not interrupted:
             _sweep_report(out, "table", False, debug)
     if interrupted or result.lost or c.done < c.total:
-        _say("warning", f"{'interrupted (' + interrupted + '): ' if interrupted else ''}{c.total - c.done} runs "
-                        "have no record: rerun the same command to complete them")  # fmt: skip
+        why = f"interrupted ({interrupted}): " if interrupted else ""
+        if c.lost:
+            why += f"{c.lost} lost to the cluster (a worker or the scheduler went away): "
+        _say(
+            "warning", f"{why}{c.total - c.done} runs have no result: rerun the same command to complete them"
+        )
         raise typer.Exit(code=1)
 
 

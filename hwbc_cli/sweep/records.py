@@ -17,7 +17,9 @@ of points the sweep file no longer has stay on disk, left out).
 Axis columns of the parquet: a numeric axis is one float64 column named as the axis; an axis whose
 values are all vectors of one length k is k float64 columns `<name>[0]` .. `<name>[k-1]`; any other
 axis (strings, mixed shapes) one string column holding the value as JSON. `overrides` holds every
-override of the point as JSON, so the exact values are always there.
+override of the point as JSON, so the exact values are always there. `status` is the run's (ok,
+fell, error), or `lost` for a task the cluster lost (the scheduler or a worker went away: run.json
+says `error` with `sweep.retry` and the reason; no values); a rerun of the sweep runs those again.
 """
 
 from __future__ import annotations
@@ -80,6 +82,12 @@ def read_record(out: Path, point_id: str, variant: str) -> dict[str, Any] | None
     return info
 
 
+def status(info: dict[str, Any]) -> str:
+    """A record's status in the parquet: `lost` for a task the cluster lost (recorded `error` with
+    `retry`: no result, the next run does it), else run.json's (ok, fell, error)."""
+    return "lost" if info.get("sweep", {}).get("retry") else str(info.get("status", ""))
+
+
 def axis_columns(axes: list[dict[str, Any]], values: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """The axis columns of each row (see the module docstring for the rule)."""
     out: list[dict[str, Any]] = [{} for _ in values]
@@ -128,7 +136,7 @@ def table(
         key = {"sweep": sweep_name, "point_id": sw["point_id"], "scenario": sw["base"], "robot": info.get("robot", ""),
                 "variant": info.get("variant", ""), "bisect_group": sw.get("group", ""), **ax}  # fmt: skip
         limits = "+".join(info.get("joint_limits", {}).get("touched", {}))
-        tail = {"status": info.get("status", ""), "reason": info.get("reason", ""), "joint_limits": limits,
+        tail = {"status": status(info), "reason": info.get("reason", ""), "joint_limits": limits,
                 "at_joint_limit": bool(limits), "wall_time_s": float(info.get("wall_time_s", float("nan"))),
                 "t_end": float(info["t_end"]) if info.get("t_end") is not None else float("nan"),
                 "worker": sw.get("worker", ""), "git_revision": info.get("git_revision", ""),

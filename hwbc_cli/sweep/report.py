@@ -33,6 +33,7 @@ from hwbc_cli.results.store import write_atomic
 from hwbc_cli.sweep import records
 
 MAX_BOUNDARY = 6  # boundary pairs named per claim in report.md
+LOST = "lost"  # the parquet status of a task the cluster lost (records.status): no result
 
 
 def axis_columns(df: pd.DataFrame) -> list[str]:
@@ -53,8 +54,10 @@ def margin(ratio: float, low: float, high: float) -> float:
 
 
 def claim_table(df: pd.DataFrame, claims: dict[str, list[dict[str, Any]]]) -> pd.DataFrame:
-    """One row per point × claim of its base scenario."""
+    """One row per point × claim of its base scenario; a run the cluster lost (status `lost`) is not
+    there to judge (`not run`), unlike a run that failed (`invalid`)."""
     axes = axis_columns(df)
+    df = df[df["status"] != LOST]
     rows = []
     for (scenario, robot, pid), g in df.groupby(["scenario", "robot", "point_id"], sort=False):
         cs = tuple(Claim.from_dict(c) for c in claims.get(str(scenario), []))
@@ -133,7 +136,9 @@ def _markdown(meta: dict[str, Any], df: pd.DataFrame, summary: list[dict[str, An
               figures: list[str]) -> str:  # fmt: skip
     sw = meta["sweep"]
     tasks = df.drop_duplicates(["point_id", "variant"])
-    status = ", ".join(f"{n} {s}" for s, n in tasks["status"].value_counts().items())
+    status = ", ".join(f"{n} {s}" for s, n in tasks["status"].value_counts().items() if s != LOST)
+    if (lost := int((tasks["status"] == LOST).sum())) > 0:
+        status += f"{', ' if status else ''}{lost} lost to the cluster (rerun to complete)"
     lines = [f"# Sweep `{sw['name']}`", "", sw.get("description", "").strip(), "",
              f"{tasks['point_id'].nunique()} points, {len(tasks)} runs ({status}); mode {sw['mode']}; axes: "
              + ", ".join(f"`{a['name']}` ({a['path']}{', scale' if a['scale'] else ''})" for a in sw["axes"])

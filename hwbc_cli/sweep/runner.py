@@ -5,10 +5,14 @@ A task is one point × variant. The client resolves every point before anything 
 a bad axis value is bad input, nothing written), then holds DIR's lock (results/lock.py) while it
 writes. Resuming is by the records alone: a point × variant whose run.json is final and of this code
 revision is not run again, so Ctrl-C, a SIGKILL of the client or a lost worker costs at most the
-runs in flight. A run that falls or fails is a record like any other; a task that raised in the
-worker (not the run: the machinery, e.g. a full temporary disk) is recorded `error` for this run's
-table and run again next time; a task whose worker died (dask retries it on another first) is not
-recorded, and runs next time.
+runs in flight. A run that falls or fails is a record like any other. A task the cluster lost (it
+raised in the machinery, not in the run: the scheduler went away, its futures cancelled, a comm
+closed, a full temporary disk) is recorded `error` with `retry` for the reason, counts as lost (the
+parquet says `lost`, the sweep exits 1: rerun to complete) and runs again next time; a task whose
+worker died (dask retries it on another first) is not recorded, is lost too, and runs next time.
+
+A refused start (no scheduler there, no worker, a worker on other code) removes what it made of a
+folder it created (the lock file, sweep.json), so it leaves nothing behind.
 
 Bisect (one axis with `bisect: [low, high]`): per variant and per grid point of the other axes
 (a bracket), both ends run first; if the low end is not `ok` or the high end is, that is the answer;
@@ -30,7 +34,8 @@ from typing import Any, cast
 
 import pandas as pd
 
-from hwbc_cli.results.lock import folder_lock
+from hwbc_cli.errors import HwbcError
+from hwbc_cli.results.lock import LOCK_FILE, folder_lock
 from hwbc_cli.results.provenance import of_this_process
 from hwbc_cli.results.store import write_atomic
 from hwbc_cli.sweep import cluster, records
@@ -47,9 +52,11 @@ class Counts:
     total: int = 0  # tasks planned (bisect: grows step by step)
     done: int = 0  # finished: ran now or found finished on disk
     skipped: int = 0  # of done: found on disk
-    failed: int = 0  # error, or lost (worker died, other revision)
+    failed: int = 0  # runs that ended error
     fell: int = 0
+    lost: int = 0  # lost to the cluster (worker died, scheduler gone, other revision): no result, rerun
     workers: int = 0
+    dashboard: str = ""  # the local cluster's dashboard address, if asked for
     started: float = field(default_factory=time.monotonic)
 
 
@@ -61,7 +68,7 @@ class SweepResult:
     out: Path
     table: pd.DataFrame
     counts: Counts
-    lost: int = 0  # tasks without a record (worker died, interrupted): the next run does them
+    lost: int = 0  # tasks without a result (lost to the cluster, interrupted): the next run does them
     brackets: list[dict[str, Any]] = field(default_factory=list)  # bisect only
 
 
@@ -77,9 +84,10 @@ class _Session:
     """The cluster (started on first need), the records of this sweep, the counts."""
 
     def __init__(self, spec: SweepSpec, out: Path, revision: str, notify: Notify, stack: contextlib.ExitStack,
-                 workers: int | None, scheduler: str | None) -> None:  # fmt: skip
+                 workers: int | None, scheduler: str | None, security: Any = None, dashboard: bool = False) -> None:  # fmt: skip
         self.spec, self.out, self.revision, self.notify = spec, out, revision, notify
         self.stack, self.workers, self.scheduler = stack, workers, scheduler
+        self.security, self.dashboard = security, dashboard
         self.client: Any = None
         self.counts = Counts()
         self.keys: list[tuple[str, str]] = []  # every task of this sweep, for the parquet
@@ -88,8 +96,11 @@ class _Session:
 
     def ensure_client(self) -> Any:
         if self.client is None:
-            self.client = self.stack.enter_context(cluster.connect(self.workers, self.scheduler))
+            self.client = self.stack.enter_context(
+                cluster.connect(self.workers, self.scheduler, sec=self.security, dashboard=self.dashboard)
+            )
             self.counts.workers = len(cluster.check_workers(self.client))
+            self.counts.dashboard = self.client.dashboard_link if self.dashboard else ""
             self.notify(self.counts)
         return self.client
 
@@ -135,17 +146,19 @@ class _Session:
         try:
             res = fut.result()
         except KilledWorker as exc:
-            self.lost += 1
-            self.counts.failed += 1
+            self._lose()
             log.error("%s/%s: its workers died (%s); not recorded, the next run does it", p.point_id, v, exc)
             return None
-        except Exception as exc:  # the machinery in the worker, not the run: recorded, retried next time
-            res = _failed(p, v, f"worker failed: {type(exc).__name__}: {exc}")
+        except Exception as exc:  # the machinery, not the run: recorded for the reason, lost, rerun next time
+            res = _failed(p, v, f"lost to the cluster: {type(exc).__name__}: {exc}")
             sweep["retry"] = True
+            if type(exc).__name__ not in self._warned:
+                self._warned.add(type(exc).__name__)
+                log.error("lost to the cluster: %s: %s (not a result: the next run does it)",
+                          type(exc).__name__, " ".join(str(exc).split())[:200])  # fmt: skip
         info = json.loads(res["run_json"])
         if info.get("git_revision", self.revision) != self.revision:
-            self.lost += 1
-            self.counts.failed += 1
+            self._lose()
             w = res.get("worker", "?")
             if w not in self._warned:
                 self._warned.add(w)
@@ -153,8 +166,15 @@ class _Session:
                           w, info.get("git_revision"), self.revision)  # fmt: skip
             return None
         info = records.write_record(self.out, p.point_id, v, res, sweep)
+        if sweep.get("retry"):
+            self._lose()
+            return None  # no result (a bisect bracket stops short; the rerun completes it)
         self._count(info)
         return info
+
+    def _lose(self) -> None:
+        self.lost += 1
+        self.counts.lost += 1
 
     def _count(self, info: dict[str, Any], skipped: bool = False) -> None:
         self.counts.done += 1
@@ -199,13 +219,60 @@ def run_sweep(
     *,
     workers: int | None = None,
     scheduler: str | None = None,
+    security: Any = None,
+    dashboard: bool = False,
     notify: Notify | None = None,
     planned: list[Point] | None = None,
     report: bool = True,
 ) -> SweepResult:
-    """Run the sweep into `out` (see the module docstring). Raises SweepInterrupted on Ctrl-C (the
-    records so far written, the parquet rebuilt) and WorkerMismatch before anything runs if a worker
-    runs other code."""
+    """Run the sweep into `out` (see the module docstring) on a local cluster of `workers` processes
+    (`dashboard`: with dask's dashboard, on 127.0.0.1) or on `scheduler`'s (`security`: a tls:// one's,
+    cluster.security). Raises SweepInterrupted on Ctrl-C (the records so far written, the parquet
+    rebuilt) and, before anything runs, WorkerMismatch if a worker runs other code, HwbcError if the
+    cluster cannot be reached: then a folder this call created is removed again."""
+    made = _missing(out)
+    try:
+        return _run_sweep(spec, out, workers=workers, scheduler=scheduler, security=security, dashboard=dashboard,
+                          notify=notify, planned=planned, report=report)  # fmt: skip
+    except HwbcError:
+        if made and not (out / "points").exists():  # refused before anything ran: what it made goes
+            _remove_made(out, made)
+        raise
+
+
+def _missing(folder: Path) -> list[Path]:
+    """The folders of `folder`'s path that do not exist yet, deepest first."""
+    out, p = [], Path(folder)
+    while not p.exists() and not p.is_symlink() and p != p.parent:
+        out.append(p)
+        p = p.parent
+    return out
+
+
+def _remove_made(out: Path, made: list[Path]) -> None:
+    """The lock file and sweep.json of a refused start, then the folders it created, if empty."""
+    for name in (LOCK_FILE, "sweep.json"):
+        with contextlib.suppress(OSError):
+            (out / name).unlink()
+    for d in made:
+        try:
+            d.rmdir()
+        except OSError:
+            return
+
+
+def _run_sweep(
+    spec: SweepSpec,
+    out: Path,
+    *,
+    workers: int | None,
+    scheduler: str | None,
+    security: Any,
+    dashboard: bool,
+    notify: Notify | None,
+    planned: list[Point] | None,
+    report: bool,
+) -> SweepResult:
     revision = of_this_process()[0]
     pts = planned if planned is not None else points(spec, revision)
     bs = bases(spec)
@@ -213,7 +280,7 @@ def run_sweep(
     brackets: list[dict[str, Any]] = []
     with folder_lock(out), contextlib.ExitStack() as stack:
         write_atomic(out / "sweep.json", json.dumps(meta(spec, revision, bs), indent=2, default=str) + "\n")
-        session = _Session(spec, out, revision, notify, stack, workers, scheduler)
+        session = _Session(spec, out, revision, notify, stack, workers, scheduler, security, dashboard)
         try:
             if spec.bisect_axis is None:
                 session.run([(p, v) for p in pts for v in p.variants(spec.variants)])

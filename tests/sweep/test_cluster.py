@@ -56,7 +56,7 @@ def remote(tmp_path_factory):
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1"}
     common = dict(cwd=d, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     sched = subprocess.Popen([bindir / "dask", "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
-                              "--scheduler-file", d / "s.json"], **common)  # fmt: skip
+                              "--dashboard-address", "127.0.0.1:0", "--scheduler-file", d / "s.json"], **common)  # fmt: skip
     procs = [sched]
     try:
         for _ in range(300):
@@ -66,7 +66,8 @@ def remote(tmp_path_factory):
         address = json.loads((d / "s.json").read_text())["address"]
         for _ in range(2):
             procs.append(subprocess.Popen([bindir / "dask", "worker", address, "--nthreads", "1", "--nworkers", "1",
-                                           "--no-dashboard", "--host", "127.0.0.1"], **common))  # fmt: skip
+                                           "--no-dashboard", "--dashboard-address", "127.0.0.1:0", "--host",
+                                           "127.0.0.1"], **common))  # fmt: skip
         yield address
     finally:
         for p in reversed(procs):
@@ -134,7 +135,7 @@ def test_a_worker_of_another_revision_is_refused_before_anything_runs(tiny, remo
             run_sweep(load_sweep(tiny), out, scheduler=remote, report=False)
         assert len(e.value.problems) == 1
         assert e.value.problems[0].startswith(f"worker {one} ") and "git revision 0000000000" in str(e.value)
-        assert not (out / "points").exists()
+        assert not out.exists()  # refused before anything ran: no lock file, no sweep.json, no folder
     finally:
         with Client(remote) as client:
             client.restart()  # fresh worker processes: the patch goes with the old ones
