@@ -14,6 +14,8 @@ import socket
 import subprocess
 import sys
 import time
+import urllib.error
+import urllib.request
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -101,17 +103,33 @@ def listening(*roots: int) -> list[tuple[str, int]]:
     return found
 
 
+def _http_addresses(dask_scheduler) -> list[tuple[str, int]]:
+    return [s.getsockname()[:2] for s in dask_scheduler.http_server._sockets.values()]
+
+
+def _get(host: str, port: int, path: str) -> int:
+    try:
+        return urllib.request.urlopen(f"http://{host}:{port}{path}", timeout=10).status
+    except urllib.error.HTTPError as e:
+        return e.code
+
+
 @pytest.mark.parametrize("dashboard", [False, True])
 def test_the_local_cluster_listens_on_loopback_only(dashboard):
     """What `hwbc sweep` starts (cluster.connect: scheduler, nannies, workers, their HTTP servers):
-    every listening socket of this process and its children is on 127.0.0.1."""
+    every listening socket of this process and its children is on 127.0.0.1; without the dashboard
+    the scheduler's HTTP server (dask always starts one) serves /health and not its logs."""
     with connect(workers=2, dashboard=dashboard) as client:
         found = listening(os.getpid())
         link = client.dashboard_link
+        (host, port), *_ = client.run_on_scheduler(_http_addresses)
+        pages = {p: _get(host, port, p) for p in ("/health", "/info/main/logs.html", "/json/identity.json")}
     assert len(found) >= 5, found  # scheduler + its HTTP server + 2 nannies + 2 workers (+ their HTTP)
     assert [a for a in found if a[0] not in LOOPBACK] == [], found
     if dashboard:
         assert link.startswith("http://127.0.0.1:"), link
+    else:
+        assert pages == {"/health": 200, "/info/main/logs.html": 404, "/json/identity.json": 404}, pages
 
 
 # -- an external cluster: TLS, a lost scheduler ----------------------------------------------------------
