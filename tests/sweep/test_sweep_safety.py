@@ -292,6 +292,29 @@ def test_a_scheduler_nobody_listens_on_fails_fast_and_leaves_nothing(tmp_path):
     assert not (tmp_path / "new").exists()  # no .hwbc-lock, no sweep.json, no folder
 
 
+def test_a_scheduler_without_workers_is_refused_and_leaves_nothing(tmp_path, monkeypatch):
+    """A `dask scheduler` with no worker: HwbcError naming the wait (shortened here from 30 s), and
+    the folder the sweep would have made (its lock file, sweep.json) is not there."""
+    from hwbc_cli.errors import HwbcError
+    from hwbc_cli.sweep import cluster
+    from hwbc_cli.sweep.runner import run_sweep
+
+    monkeypatch.setattr(cluster, "WORKER_TIMEOUT", 2)
+    d = tmp_path / "dask"
+    d.mkdir()
+    sched = subprocess.Popen([BIN / "dask", "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                              "--dashboard-address", "127.0.0.1:0", "--scheduler-file", d / "s.json"], cwd=d,
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+    try:
+        address = _wait_address(d / "s.json", sched)
+        out = tmp_path / "new" / "out"
+        with pytest.raises(HwbcError, match="no worker joined within 2 s"):
+            run_sweep(load_sweep(sweep_file(tmp_path)), out, scheduler=address, report=False)
+        assert not (tmp_path / "new").exists()
+    finally:
+        _stop([sched])
+
+
 @pytest.mark.parametrize(
     "args, says",
     [
