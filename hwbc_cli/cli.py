@@ -19,7 +19,7 @@ from rich.table import Table
 from rich.text import Text
 from rich.traceback import Traceback
 
-from hwbc_cli.errors import HwbcError, Interrupts, interrupt_in
+from hwbc_cli.errors import HwbcError, Interrupts, interrupt_in, printable
 
 if TYPE_CHECKING:  # the CLI imports the heavy modules only in the command that needs them
     from hwbc_cli.experiment.scenario import Scenario
@@ -59,7 +59,7 @@ def _print_version(value: bool) -> None:
         from hwbc_cli import __version__
         from hwbc_cli.results.provenance import git_revision
 
-        typer.echo(f"hwbc {__version__} (git {git_revision()})")
+        _echo(f"hwbc {__version__} (git {git_revision()})")
         raise typer.Exit()
 
 
@@ -76,7 +76,19 @@ def _root(
 def _say(level: str, msg: str) -> None:
     """One unwrapped line on stderr; the message is shown literally (no rich markup in it)."""
     style = {"error": "bold red", "warning": "yellow"}.get(level, "bold")
-    err_console.print(Text.assemble((f"{level}: ", style), str(msg)), soft_wrap=True, highlight=False)
+    err_console.print(
+        Text.assemble((f"{level}: ", style), printable(str(msg))), soft_wrap=True, highlight=False
+    )
+
+
+def _echo(text: str, nl: bool = True) -> None:
+    """typer.echo with every control character but newline and tab escaped (`printable`)."""
+    typer.echo(printable(text), nl=nl)
+
+
+def _text(x: object, **kw: Any) -> Text:
+    """A table cell: literal (no rich markup: "[m]" stays) and with control characters escaped."""
+    return Text(printable(str(x)), **kw)
 
 
 def _bad_input(exc: Exception, debug: bool) -> typer.Exit:
@@ -180,14 +192,14 @@ def list_robots(
         rows.append({"robot": name, "actuated_joints": robot.n, "mass_kg": round(robot.mass, 4),
                      "height_m": round(straight_height(robot), 4), "joints": list(robot.joint_names)})  # fmt: skip
     if json_out:
-        typer.echo(json.dumps(rows, indent=2))
+        _echo(json.dumps(rows, indent=2))
         return
     title = f"frames a scenario can name, robots in {root}" if frames else f"robots in {root}"
     heads = ("robot", "name", "kind", "MJCF", "a scenario can use it in") if frames else (
         "robot", "actuated joints", "mass [kg]", "height, joints straight [m]", "joints")  # fmt: skip
     table = Table(title=title)
     for col in heads:
-        table.add_column(Text(col))  # Text: "[kg]" is not rich markup
+        table.add_column(_text(col))  # Text: "[kg]" is not rich markup
     for row in rows:
         if frames:
             table.add_row(row["robot"], row["name"], row["kind"], row["mjcf"], row["use"])
@@ -235,7 +247,7 @@ def _load(
             load_robot(name, robots_dir())
     except HwbcError as exc:
         if json_problems:
-            typer.echo(json.dumps({"ok": False, "scenarios": [], "problems": list(exc.problems)}, indent=2))
+            _echo(json.dumps({"ok": False, "scenarios": [], "problems": list(exc.problems)}, indent=2))
         raise _bad_input(exc, debug) from None
     return loaded
 
@@ -263,12 +275,12 @@ def validate(
     loaded = _load(scenarios, debug, robot, overrides, json_problems=json_out)
     if print_:
         docs = [yaml.safe_dump(s.to_dict(), sort_keys=False, allow_unicode=True) for s in loaded]
-        typer.echo("---\n".join(docs), nl=False)
+        _echo("---\n".join(docs), nl=False)
     elif json_out:
         rows = [{"file": str(s.path), "ok": True, "name": s.name, "robot": s.robot, "variants": list(s.variants),
                  "duration": s.duration, "overrides": list(s.overrides), "scenario_hash": scenario_hash(s)}
                 for s in loaded]  # fmt: skip
-        typer.echo(json.dumps({"ok": True, "scenarios": rows, "problems": []}, indent=2))
+        _echo(json.dumps({"ok": True, "scenarios": rows, "problems": []}, indent=2))
     else:
         for s in loaded:
             sets = f", {len(s.overrides)} override{'s' * (len(s.overrides) != 1)}" if s.overrides else ""
@@ -306,8 +318,10 @@ def run(
     Writes to a new folder runs/<date-time>/ unless --out names one, and says where it wrote."""
     from hwbc_cli.api import check_variants, fresh_folder
     from hwbc_cli.api import run as run_all
+    from hwbc_cli.results.confine import LinkRefused
     from hwbc_cli.results.lock import check_usable, folder_lock
-    from hwbc_cli.run.base import BatchInterrupted
+    from hwbc_cli.results.store import ResultsStore
+    from hwbc_cli.run.base import BatchInterrupted, SummariesFailed
 
     _logging(debug)
     _handle_signals()
@@ -320,12 +334,14 @@ def run(
     try:  # every check before anything is written: bad input leaves no folder behind
         check_variants(loaded, variant)
         check_usable(out)
+        for s, v in pairs:  # a link planted in the folder (results/confine.py)
+            ResultsStore(out).check_run_dir(s.name, v)
     except HwbcError as exc:
         raise _bad_input(exc, debug) from None
     _compile_kernels_once(pairs[0][0].robot)
     if why := _interrupted_before():  # a Ctrl-C that a library swallowed is still one
         raise KeyboardInterrupt(why)
-    interrupted = ""
+    interrupted, summaries_failed = "", False
     with contextlib.ExitStack() as stack:
         try:
             stack.enter_context(folder_lock(out))  # one writer per folder (creates it)
@@ -336,11 +352,15 @@ def run(
                 records = run_all(loaded, variants=variant, out=out, jobs=jobs, progress=update).records()
         except BatchInterrupted as exc:
             records, interrupted = exc.records, str(exc)
+        except LinkRefused as exc:  # a link planted in the folder: refused before any run started
+            raise _bad_input(exc, debug) from None
+        except SummariesFailed as exc:  # each problem was logged as one line; the runs are on disk
+            records, summaries_failed = exc.records, True
         except OSError as exc:  # the results folder went away or filled up between two runs
             _say("error", f"--out {out}: {exc.filename or out}: {exc.strerror}")
             raise typer.Exit(code=1) from None
         if json_out:
-            typer.echo(json.dumps(_results_json(records, out, len(pairs), interrupted), indent=2))
+            _echo(json.dumps(_results_json(records, out, len(pairs), interrupted), indent=2))
         elif not quiet:
             _results_table(records, out)
         _stale_notes(loaded, records, out)
@@ -350,7 +370,9 @@ def run(
         _say("warning", f"interrupted ({interrupted}) while writing the summaries: rerun to rebuild them")
     if len(records) < len(pairs):
         _say("warning", f"interrupted: {len(pairs) - len(records)} of {len(pairs)} runs were not started")
-    failed = interrupted or _interrupted_before() or any(r.status != "ok" for r in records)
+    failed = (
+        interrupted or summaries_failed or _interrupted_before() or any(r.status != "ok" for r in records)
+    )
     if failed or len(records) < len(pairs):
         raise typer.Exit(code=1)
 
@@ -389,7 +411,7 @@ def _results_table(records: list[RunRecord], out: Path) -> None:
         color = "red" if r.status != "ok" else "yellow" if r.joint_limits else "green"
         limits = Text("+".join(r.joint_limits), style="yellow")
         table.add_row(
-            r.scenario, r.variant, Text(r.status, style=color), Text(r.reason), limits, str(r.folder)
+            r.scenario, r.variant, Text(r.status, style=color), _text(r.reason), limits, str(r.folder)
         )
     console.print(table)
 
@@ -547,9 +569,9 @@ def compare(
         for title, df in tables:
             table = Table(title=title)
             for col in df.columns:
-                table.add_column(Text(str(col)), overflow="fold")
+                table.add_column(_text(col), overflow="fold")
             for row in df.itertuples(index=False):
-                table.add_row(*(Text(str(x)) for x in row))  # Text: "[m]" is not rich markup
+                table.add_row(*(_text(x) for x in row))  # Text: "[m]" is not rich markup
             console.print(table)
 
     if len(loaded) == 2:
@@ -561,14 +583,14 @@ def compare(
         title = f"OLD {paths[0]}, NEW {paths[1]}; tolerance {tol.describe()}: {cmp.diff_summary(ba)}"
         scenarios, metrics, claims = cmp.diff_tables(ba)
         if fmt == "csv":
-            typer.echo(cmp.diff_tidy(ba).to_csv(index=False), nl=False)
+            _echo(cmp.diff_tidy(ba).to_csv(index=False), nl=False)
         elif fmt == "json":
-            typer.echo(cmp.dumps(cmp.diff_json(ba)))
+            _echo(cmp.dumps(cmp.diff_json(ba)))
         elif fmt == "md":
             parts = [("Scenarios", scenarios), ("Metrics", metrics), ("Paper claims", claims)]
-            typer.echo(f"{title}\n\n" + "\n\n".join(f"### {t}\n\n{cmp.to_markdown(df)}" for t, df in parts))
+            _echo(f"{title}\n\n" + "\n\n".join(f"### {t}\n\n{cmp.to_markdown(df)}" for t, df in parts))
         else:
-            typer.echo(title)
+            _echo(title)
             show([("scenarios", scenarios), ("metrics", metrics), ("paper claims", claims)])
         if check and ba.flagged:
             for line in cmp.diff_problems(ba):
@@ -577,13 +599,13 @@ def compare(
         return
     res = loaded[0]
     if fmt == "csv":
-        typer.echo(cmp.tidy(res).to_csv(index=False), nl=False)
+        _echo(cmp.tidy(res).to_csv(index=False), nl=False)
     elif fmt == "json":
-        typer.echo(cmp.dumps(cmp.to_json(res)))
+        _echo(cmp.dumps(cmp.to_json(res)))
     else:
         metrics, claims = cmp.metrics_table(res.summary), cmp.claims_table(res.verdicts)
         if fmt == "md":
-            typer.echo(
+            _echo(
                 "### Metrics\n\n"
                 + cmp.to_markdown(metrics)
                 + "\n\n### Paper claims\n\n"
@@ -673,9 +695,9 @@ def sweep(
     except HwbcError as exc:
         raise _bad_input(exc, debug) from None
     if dry_run:
-        typer.echo(describe(spec, points))
+        _echo(describe(spec, points))
         for p in points:
-            typer.echo(f"  {p.point_id}  {p.base} ({p.robot})  {json.dumps(p.values)}")
+            _echo(f"  {p.point_id}  {p.base} ({p.robot})  {json.dumps(p.values)}")
         return
     if not quiet:
         _say("note", describe(spec, points))
@@ -705,7 +727,7 @@ def sweep(
             result, interrupted = exc.result, str(exc)
     c = result.counts
     if json_out:
-        typer.echo(json.dumps({"folder": str(out), "parquet": str(out / "sweep.parquet"), "runs": c.total,
+        _echo(json.dumps({"folder": str(out), "parquet": str(out / "sweep.parquet"), "runs": c.total,
                                "done": c.done, "skipped": c.skipped, "failed": c.failed, "fell": c.fell,
                                "lost": result.lost, "lost_to_cluster": c.lost,
                                "interrupted": interrupted or None}, indent=2))  # fmt: skip
@@ -735,23 +757,23 @@ def _sweep_report(folder: Path, fmt: str, check: bool, debug: bool) -> None:
     except HwbcError as exc:
         raise _bad_input(exc, debug) from None
     if fmt == "json":
-        typer.echo(json.dumps(rep, indent=2))
+        _echo(json.dumps(rep, indent=2))
     elif fmt == "md":
-        typer.echo((folder / "report.md").read_text(), nl=False)
+        _echo((folder / "report.md").read_text(), nl=False)
     elif fmt == "csv":
         path = folder / "claims.csv"
-        typer.echo(path.read_text() if path.is_file() else "", nl=False)
+        _echo(path.read_text() if path.is_file() else "", nl=False)
     else:
         table = Table(title=f"claims over the points of {folder}")
         for col in ("scenario", "robot", "claim", "bounds", "held", "worst point (ratio)", "boundary"):
-            table.add_column(Text(col))
+            table.add_column(_text(col))
         for s in rep["claims"]:
             held = f"{s['held']}/{s['judged']}" + (f" ({s['invalid']} invalid)" if s["invalid"] else "")
             worst = ", ".join(
                 f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in s["worst"].items()
             )
-            table.add_row(s["scenario"], s["robot"], Text(s["text"]), f"{s['low']:g} – {s['high']:g}", held,
-                          Text(f"{worst} ({s['worst_ratio']:.3g})"), Text("; ".join(s["boundary"][:3]) or "—"))  # fmt: skip
+            table.add_row(_text(s["scenario"]), _text(s["robot"]), _text(s["text"]), f"{s['low']:g} – {s['high']:g}", held,
+                          _text(f"{worst} ({s['worst_ratio']:.3g})"), _text("; ".join(s["boundary"][:3]) or "—"))  # fmt: skip
         console.print(table)
     if check and any(s["held"] < s["points"] for s in rep["claims"]):
         raise typer.Exit(code=1)
@@ -792,7 +814,7 @@ def bench(
         robots=robots,
         backend=backend,
     )
-    typer.echo(json.dumps(result, indent=2) if json_out else format_table(result))
+    _echo(json.dumps(result, indent=2) if json_out else format_table(result))
 
 
 # --- hwbc render, contacts, view (issue 15): see the robot; the work is in hwbc_cli/render/ ---
@@ -983,7 +1005,7 @@ def push_limit(
     except HwbcError as exc:
         raise _bad_input(exc, debug) from None
     records = pushlimit.push_limits(cells, out, jobs)
-    typer.echo(pushlimit.table(records), nl=False)
+    _echo(pushlimit.table(records), nl=False)
     _say("note", f"wrote {out / 'push_limit.json'} and {out / 'push_limit.md'}")
 
 

@@ -1,6 +1,19 @@
 """The few error types hwbc raises; the CLI turns them into exit codes."""
 
+import re
 from typing import Any
+
+# What a terminal would act on: C0 controls but tab and newline, DEL, C1 controls (CSI \x9b, OSC \x9d),
+# and the bidirectional overrides that reorder what a line shows.
+_CONTROL = re.compile("[\x00-\x08\x0b-\x1f\x7f-\x9f\u200e\u200f\u202a-\u202e\u2066-\u2069]")
+
+
+def printable(text: str) -> str:
+    """text as hwbc prints it to a terminal: every control character but newline and tab written as
+    its escape \\u001b. Results files (claim text, reasons, names in run.json) may come from anyone; an
+    ESC sequence in them would clear the screen or set the window title. Valid inside JSON strings too
+    (where such characters only occur), so JSON output stays JSON."""
+    return _CONTROL.sub(lambda m: f"\\u{ord(m.group()):04x}", text)
 
 
 class HwbcError(Exception):

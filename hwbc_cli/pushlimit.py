@@ -22,6 +22,7 @@ from typing import Any
 
 from hwbc_cli import api
 from hwbc_cli.errors import HwbcError
+from hwbc_cli.results.store import write_atomic
 
 # world-frame unit directions; both robots stand facing +x (their soles reach further to +x), left is +y
 DIRECTIONS: dict[str, tuple[float, float, float]] = {
@@ -161,8 +162,8 @@ def push_limits(cells: Sequence[Cell], out: Path, jobs: int = 1) -> list[dict[st
             records = list(pool.map(limit, cells, [out] * len(cells)))
     else:
         records = [limit(c, out) for c in cells]
-    (out / "push_limit.json").write_text(json.dumps(records, indent=2) + "\n")
-    (out / "push_limit.md").write_text(table(records))
+    write_atomic(out / "push_limit.json", json.dumps(records, indent=2) + "\n", out)  # never through a link
+    write_atomic(out / "push_limit.md", table(records), out)
     return records
 
 

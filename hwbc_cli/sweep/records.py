@@ -33,6 +33,7 @@ from typing import Any
 
 import pandas as pd
 
+from hwbc_cli.results import confine
 from hwbc_cli.results.store import write_atomic
 
 log = logging.getLogger(__name__)
@@ -48,21 +49,35 @@ def task_dir(out: Path, point_id: str, variant: str) -> Path:
     return out / "points" / point_id / variant
 
 
+def check_links(out: Path) -> None:
+    """LinkRefused if DIR/points, a point's folder or a variant's folder in it is a symbolic link or a
+    file: checked before a sweep writes anything there (results/confine.py)."""
+    points = out / "points"
+    confine.check(out, points)
+    if not points.is_dir():
+        return
+    for point in sorted(points.iterdir()):
+        confine.check(out, point)
+        for variant in sorted(point.iterdir()):
+            if variant.is_symlink():
+                confine.check(out, variant)
+
+
 def write_record(
     out: Path, point_id: str, variant: str, result: dict[str, Any], sweep: dict[str, Any]
 ) -> dict:
     """A worker's result as the point's files; run.json (with the `sweep` block) last. Returns run.json."""
     folder = task_dir(out, point_id, variant)
     if result.get("timeseries") is not None:
-        write_atomic(folder / "timeseries.csv", result["timeseries"])
-    write_atomic(folder / "summary.csv", result["summary_csv"])
+        write_atomic(folder / "timeseries.csv", result["timeseries"], out)
+    write_atomic(folder / "summary.csv", result["summary_csv"], out)
     info = json.loads(result["run_json"])
     info["sweep"] = {
         **sweep,
         "worker": result.get("worker", ""),
         "elapsed_s": round(result.get("elapsed_s", 0), 3),
     }
-    write_atomic(folder / "run.json", json.dumps(info, indent=2) + "\n")
+    write_atomic(folder / "run.json", json.dumps(info, indent=2) + "\n", out)
     return info
 
 
@@ -70,8 +85,9 @@ def read_record(out: Path, point_id: str, variant: str) -> dict[str, Any] | None
     """run.json of a finished point × variant, or None (missing, unreadable, not final, no summary)."""
     folder = task_dir(out, point_id, variant)
     try:
+        confine.check(out, folder)  # a record behind a link is never read (nor reused)
         info = json.loads((folder / "run.json").read_text())
-    except (OSError, ValueError):
+    except (OSError, ValueError, confine.LinkRefused):
         return None
     if (
         not isinstance(info, dict)
@@ -156,7 +172,7 @@ def table(
 def write_parquet(out: Path, df: pd.DataFrame) -> Path:
     buf = io.BytesIO()
     df.to_parquet(buf, index=False, engine="pyarrow")
-    write_atomic(out / PARQUET, buf.getvalue())
+    write_atomic(out / PARQUET, buf.getvalue(), out)
     return out / PARQUET
 
 

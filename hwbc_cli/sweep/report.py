@@ -182,9 +182,9 @@ def write_report(out: Path) -> dict[str, Any]:
     summary = summarize_claims(ct, axes, random) if not ct.empty else []
     brackets = pd.read_csv(out / "bisect.csv") if (out / "bisect.csv").is_file() else None
     if not ct.empty:
-        write_atomic(out / "claims.csv", ct.to_csv(index=False, float_format="%.9g"))
+        write_atomic(out / "claims.csv", ct.to_csv(index=False, float_format="%.9g"), out)
     figures = _figures(out, df, ct, summary, axes, random, brackets, meta)
-    write_atomic(out / "report.md", _markdown(meta, df, summary, brackets, figures))
+    write_atomic(out / "report.md", _markdown(meta, df, summary, brackets, figures), out)
     return {"folder": str(out), "claims": summary, "figures": figures}
 
 
@@ -222,7 +222,7 @@ def _save(fig: Any, path: Path, plt: Any) -> None:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=120, metadata={"Software": None})
     plt.close(fig)
-    write_atomic(path, buf.getvalue())
+    write_atomic(path, buf.getvalue(), path.parent.parent)  # DIR/figures/NAME: nothing below DIR followed
 
 
 def _title(s: dict[str, Any]) -> str:

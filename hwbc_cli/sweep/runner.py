@@ -279,7 +279,9 @@ def _run_sweep(
     notify = notify or (lambda c: None)
     brackets: list[dict[str, Any]] = []
     with folder_lock(out), contextlib.ExitStack() as stack:
-        write_atomic(out / "sweep.json", json.dumps(meta(spec, revision, bs), indent=2, default=str) + "\n")
+        records.check_links(out)  # a planted link is refused before anything is written
+        text = json.dumps(meta(spec, revision, bs), indent=2, default=str) + "\n"
+        write_atomic(out / "sweep.json", text, out)
         session = _Session(spec, out, revision, notify, stack, workers, scheduler, security, dashboard)
         try:
             if spec.bisect_axis is None:
@@ -299,7 +301,7 @@ def _finish(
     table = records.table(out, spec.name, spec.to_dict()["axes"], session.keys)
     records.write_parquet(out, table)
     if brackets:
-        write_atomic(out / "bisect.csv", pd.DataFrame(brackets).to_csv(index=False))
+        write_atomic(out / "bisect.csv", pd.DataFrame(brackets).to_csv(index=False), out)
     if report:
         from hwbc_cli.sweep.report import write_report
 
