@@ -69,6 +69,13 @@ def scenario_hash(scenario: Scenario) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
+def summary_columns(scenario: Scenario) -> list[str]:
+    """The time-series columns the summary and the figure read: time, the reference, the evaluated
+    errors (com_pos_err for the recovery time), each support contact's normal force."""
+    forces = [f"F_{kind}_{c.role}_fz" for c in scenario.contacts for kind in ("cmd", "meas")]
+    return ["t", "reference", *scenario.evaluate, "com_pos_err", *forces]
+
+
 def _writer_id() -> str:
     """host-pid of this process (two hosts that share a results folder can have equal pids)."""
     host = "".join(c if c.isalnum() or c in "-_" else "_" for c in socket.gethostname())[:32]
@@ -220,8 +227,9 @@ class ResultsStore:
         for variant, why in excluded.items():
             log.warning("%s left out of summary.csv: %s; rerun it or delete it", folder / variant, why)
         frames, series = [], {}
+        needed = summary_columns(scenario)  # ~10 of ~160 columns: an hour's run summarizes in ~100 MB
         for variant, info in included.items():
-            df = read_timeseries(folder / variant / "timeseries.csv")
+            df = read_timeseries(folder / variant / "timeseries.csv", needed)
             series[variant] = (df, info)
             stats = summarize(
                 df, scenario.name, variant, scenario.evaluate, scenario.steady_state_window, scenario.push_end

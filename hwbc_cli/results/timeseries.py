@@ -18,9 +18,9 @@ import io
 import math
 import os
 import signal
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
 import numpy as np
 import pandas as pd
@@ -284,9 +284,54 @@ def _field(s: str) -> str:
     return s
 
 
-def read_timeseries(path: Path | IO[bytes]) -> pd.DataFrame:
-    """timeseries.csv as a DataFrame; a last line cut short (a writer killed mid-write) is dropped."""
-    data = path.read() if hasattr(path, "read") else Path(path).read_bytes()
+def read_timeseries(path: Path | IO[bytes], columns: Sequence[str] | None = None) -> pd.DataFrame:
+    """timeseries.csv as a DataFrame; a last line cut short (a writer killed mid-write) is dropped.
+
+    columns: only these (those the file has): a summary reads ~10 of a series' ~160 columns, so a run
+    of an hour takes ~100 MB to summarize instead of several GB. A file is parsed as it is read, never
+    held whole in memory."""
+    usecols = None if columns is None else (lambda c: c in set(columns))
+    if hasattr(path, "read"):
+        return _parse(path.read(), usecols)
+    with open(path, "rb") as fh:
+        end = _whole_lines(fh)
+        if end == 0:
+            return _parse(b"", usecols)
+        fh.seek(0)
+        return pd.read_csv(io.BufferedReader(_Upto(fh, end), 1 << 20), usecols=usecols)
+
+
+def _whole_lines(fh: IO[bytes]) -> int:
+    """The length of the file's whole lines: up to and with its last newline."""
+    end = fh.seek(0, os.SEEK_END)
+    while end > 0:
+        start = max(0, end - (1 << 20))
+        fh.seek(start)
+        chunk = fh.read(end - start)
+        if (i := chunk.rfind(b"\n")) >= 0:
+            return start + i + 1
+        end = start
+    return 0
+
+
+class _Upto(io.RawIOBase):
+    """The first `left` bytes of a file, read as they are asked for."""
+
+    def __init__(self, fh: IO[bytes], left: int) -> None:
+        self.fh, self.left = fh, left
+
+    def readable(self) -> bool:
+        return True
+
+    def readinto(self, b: Any) -> int:
+        if self.left <= 0:
+            return 0
+        n = self.fh.readinto(memoryview(b)[: self.left])  # type: ignore[attr-defined]
+        self.left -= n or 0
+        return n or 0
+
+
+def _parse(data: bytes, usecols: Callable[[str], bool] | None) -> pd.DataFrame:
     if data and not data.endswith(b"\n"):
         data = data[: data.rfind(b"\n") + 1]
-    return pd.read_csv(io.BytesIO(data))
+    return pd.read_csv(io.BytesIO(data), usecols=usecols)

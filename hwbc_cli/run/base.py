@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Protocol
 
 from hwbc_cli.errors import HwbcError
+from hwbc_cli.experiment.loop import LOG_EVERY
 from hwbc_cli.experiment.scenario import Scenario
 from hwbc_cli.results.lock import folder_lock
 from hwbc_cli.results.store import ResultsStore, RunRecord
@@ -71,6 +72,7 @@ def run_batch(
     An interruption while the summaries are rebuilt raises BatchInterrupted; a summary that could not
     be written (a full disk) raises SummariesFailed once every scenario was tried."""
     todo = [j if isinstance(j, Job) else Job(*j) for j in jobs]
+    _warn_if_large(todo)
     ex = executor_for(executor) if isinstance(executor, int) else executor
     with folder_lock(out):
         store = ResultsStore(out)
@@ -90,6 +92,23 @@ def run_batch(
     if problems:
         raise SummariesFailed(records, problems)
     return records
+
+
+# A logged row of TORO's time series is ~2.1 kB of text (160 columns; Talos' ~2.3 kB): ~0.42 MB per
+# simulated second at 200 Hz. A run whose series would pass LARGE_SERIES bytes is announced.
+ROW_BYTES = 2100
+LARGE_SERIES = 1 << 30
+
+
+def _warn_if_large(jobs: Sequence[Job]) -> None:
+    for job in {j.scenario.name: j for j in jobs}.values():
+        s = job.scenario
+        size = (s.settle_time + s.duration) * (1000 / LOG_EVERY) * ROW_BYTES
+        if size > LARGE_SERIES:
+            runs = sum(j.scenario.name == s.name for j in jobs)
+            log.warning("%s: %g simulated s (settle_time + duration) write about %.1f GB of time series per "
+                        "run (%d of them here); make sure the disk holds it", s.name, s.settle_time + s.duration,
+                        size / 1e9, runs)  # fmt: skip
 
 
 class SummariesFailed(HwbcError):
