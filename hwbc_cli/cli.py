@@ -349,7 +349,9 @@ def run(
             raise _bad_input(exc, debug) from None
         try:
             with _progress_bar(pairs, quiet) as update:
-                records = run_all(loaded, variants=variant, out=out, jobs=jobs, progress=update).records()
+                records = run_all(
+                    loaded, variants=variant or None, out=out, jobs=jobs, progress=update
+                ).records()
         except BatchInterrupted as exc:
             records, interrupted = exc.records, str(exc)
         except LinkRefused as exc:  # a link planted in the folder: refused before any run started
@@ -535,7 +537,8 @@ def compare(
     _logging(debug)
     paths = folders or [Path("results")]
     fmt = format or ("json" if json_out else "table")
-    if len(paths) == 1 and (paths[0] / "sweep.json").is_file():  # a sweep folder (hwbc sweep): its report
+    sweep_files = ("sweep.json", "sweep.parquet")  # either: a sweep folder (hwbc sweep), even a damaged one
+    if len(paths) == 1 and any((paths[0] / f).exists() or (paths[0] / f).is_symlink() for f in sweep_files):
         return _sweep_report(paths[0], fmt, check, debug)
     wrong = []
     if len(paths) > 2:

@@ -83,8 +83,10 @@ def primary_signal(scenario: Scenario) -> tuple[str, Callable[[float], float]]:
         ):
             if spec.kind == "constant":
                 continue
-            vec = spec.offset or spec.direction or spec.axis
-            u = np.asarray(vec, float) / np.linalg.norm(np.asarray(vec, float))
+            vec = np.asarray(spec.offset or spec.direction or spec.axis, float)
+            if not np.linalg.norm(vec) > 0.0:  # a step of size zero (a sweep's low end) shows nothing
+                continue
+            u = vec / np.linalg.norm(vec)
             f = make(spec)
             who = "CoM" if frame == "com" else frame
             if kind == "position":

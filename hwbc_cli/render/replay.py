@@ -118,6 +118,28 @@ def is_run_dir(folder: Path) -> bool:
     return (Path(folder) / "run.json").is_file()
 
 
+STATE_BOUND = 1e6  # m or rad: a pose beyond it is no pose a run reaches (a damaged file), not drawn
+
+
+def _check_series(path: Path, series: pd.DataFrame) -> None:
+    """HwbcError (one line) unless t increases strictly and the state columns (base_*, q_*) are finite
+    and within STATE_BOUND: a damaged series is refused, never drawn as NaN or backwards in time."""
+    t = pd.to_numeric(series["t"], errors="coerce").to_numpy(dtype=float)
+    if not np.isfinite(t).all():
+        raise HwbcError(f"{path}: t is not a finite number at row {int(np.argmin(np.isfinite(t))) + 2}")
+    if (bad := np.flatnonzero(np.diff(t) <= 0)).size:
+        raise HwbcError(
+            f"{path}:{bad[0] + 3}: t = {t[bad[0] + 1]:g} s does not follow {t[bad[0]]:g} s (damaged?)"
+        )
+    state = [c for c in series.columns if c.startswith(("base_", "q_"))]
+    values = series[state].apply(pd.to_numeric, errors="coerce").to_numpy(dtype=float)
+    ok = np.isfinite(values) & (np.abs(values) <= STATE_BOUND)
+    if not ok.all():
+        row, col = np.argwhere(~ok)[0]
+        raise HwbcError(f"{path}:{row + 2}: {state[col]} = {values[row, col]:g} at t = {t[row]:g} s is no pose "
+                        f"(not finite, or beyond {STATE_BOUND:g}): the series is damaged")  # fmt: skip
+
+
 def load_run(folder: Path) -> Run:
     """A run folder as `hwbc run` writes it; HwbcError (one line) if it cannot be replayed."""
     folder = Path(folder)
@@ -146,6 +168,7 @@ def load_run(folder: Path) -> Run:
         raise HwbcError(f"{path}: unreadable ({type(exc).__name__}: {exc})") from None
     if series.empty or "t" not in series:
         raise HwbcError(f"{path}: no rows (the run ended before its first logged instant)")
+    _check_series(path, series)
     status, reason = run_status(info)
     loads = tuple(
         Load(str(ld["frame"]), float(ld["mass"]), float(ld.get("onset", 0.0)))

@@ -281,24 +281,50 @@ class ResultsStore:
         return included, excluded
 
 
-def _alive(writer: Any) -> bool:
-    """Whether a run.json's writer process may still run (on another host: cannot tell, so yes)."""
+def process_start(pid: int) -> float | None:
+    """When process `pid` started (seconds since the epoch, to the kernel's clock tick), from Linux's
+    /proc; None where it cannot be told (no /proc, no such process)."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+        ticks = int(stat[stat.rindex(")") + 2 :].split()[19])  # field 22, after the command's ")"
+        boot = next(int(line.split()[1]) for line in Path("/proc/stat").read_text().splitlines()
+                    if line.startswith("btime "))  # fmt: skip
+    except (OSError, ValueError, IndexError, StopIteration):
+        return None
+    return boot + ticks / os.sysconf("SC_CLK_TCK")
+
+
+def _alive(writer: Any, started: Any = None) -> bool:
+    """Whether a run.json's writer process may still run (on another host: cannot tell, so yes). A
+    live pid is the writer only if that process started when the writer did (`process_start` in
+    run.json; older files: not after the run began): a pid reused by a later process is not."""
     if not isinstance(writer, dict) or writer.get("host") != socket.gethostname():
         return True
     try:
-        os.kill(int(writer["pid"]), 0)
+        pid = int(writer["pid"])
+        os.kill(pid, 0)
     except ProcessLookupError:
         return False
     except (PermissionError, KeyError, TypeError, ValueError, OverflowError):
         return True
-    return True
+    now = process_start(pid)
+    if now is None:
+        return True
+    recorded = writer.get("process_start")
+    if isinstance(recorded, int | float):
+        return abs(now - recorded) < 1.0  # boot time and clock ticks round to a second at worst
+    try:
+        began = datetime.strptime(str(started), "%Y-%m-%dT%H:%M:%S%z").timestamp()
+    except ValueError:
+        return True
+    return now <= began + 1.0
 
 
 def run_status(info: dict[str, Any]) -> tuple[str, str]:
     """(status, reason) of a run.json: a run still `running` whose process is gone counts as
     `interrupted` (killed by SIGKILL, out of memory or a crash; its time series is kept)."""
     status, reason = str(info.get("status", "?")), str(info.get("reason", ""))
-    if status == "running" and not _alive(info.get("writer")):
+    if status == "running" and not _alive(info.get("writer"), info.get("started")):
         w = info.get("writer", {})
         return "interrupted", (
             f"the run's process (pid {w.get('pid', '?')}) ended without recording an outcome "
@@ -324,10 +350,13 @@ def _identity(scenario: Scenario, variant: str, started: float) -> dict[str, Any
         "git_revision": revision,
         "packages": packages,
         "started": time.strftime("%Y-%m-%dT%H:%M:%S%z", time.localtime(started)),
-        "writer": {"host": socket.gethostname(), "pid": os.getpid()},
+        "writer": {"host": socket.gethostname(), "pid": os.getpid(), "process_start": _PROCESS_START},
         "log_every_ticks": LOG_EVERY,
         "threads": provenance.threads(),
     }
+
+
+_PROCESS_START = process_start(os.getpid())  # this process's, in every run.json it writes (_alive)
 
 
 def run_info(out: Outcome, identity: dict[str, Any] | None = None) -> dict[str, Any]:
