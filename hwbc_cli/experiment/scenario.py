@@ -153,7 +153,9 @@ not a mapping, stops at its first problem).
 
 from __future__ import annotations
 
+import decimal
 import math
+import numbers
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
@@ -180,6 +182,7 @@ from hwbc_cli.plant.disturbances import BASE, Disturbance, Push, StaticLoad
 from hwbc_cli.plant.params import ModelMismatch, PlantParams, Sensing, TorqueInterface
 from hwbc_cli.yamlnodes import (
     NAME_RE,
+    SET,
     Limits,
     NodeReader,
     apply_overrides,
@@ -569,17 +572,53 @@ def _read(
 
 
 def _override_pairs(overrides: Overrides) -> list[tuple[str, str]]:
-    """(PATH, VALUE as YAML text) of each override; a mapping's values are dumped as YAML flow."""
+    """(PATH, VALUE as YAML text) of each override: "PATH=VALUE" strings, (PATH, value) pairs or a
+    {PATH: value} mapping, whose values are dumped as YAML flow (numpy numbers and arrays, Decimal and
+    Fraction as plain numbers). Anything else is one ScenarioError naming what it got."""
     if isinstance(overrides, str):
         overrides = [overrides]
     if isinstance(overrides, Mapping):
-        pairs = []
-        for p, v in overrides.items():
-            override_path(p)
+        items: list[tuple[Any, Any]] = list(overrides.items())
+    elif isinstance(overrides, Iterable) and not isinstance(overrides, bytes):
+        items, texts = [], []
+        for o in overrides:
+            if isinstance(o, str):
+                texts.append(parse_override(o))
+            elif isinstance(o, tuple | list) and len(o) == 2:
+                items.append((o[0], o[1]))
+            else:
+                raise ScenarioError(
+                    f"{SET}: expected 'PATH=VALUE' strings or (PATH, value) pairs, got {_what(o)}"
+                )
+        if texts and items:
+            raise ScenarioError(f"{SET}: give 'PATH=VALUE' strings or (PATH, value) pairs, not both")
+        if texts:
+            return texts
+    else:
+        raise ScenarioError(
+            f"{SET}: expected a {{PATH: value}} mapping or 'PATH=VALUE' strings, got {_what(overrides)}"
+        )
+    pairs = []
+    for path, v in items:
+        if not isinstance(path, str):
+            raise ScenarioError(
+                f"{SET}: a field path is a string such as 'controller.gains.K_c', got {_what(path)}"
+            )
+        override_path(path)
+        try:
             text = yaml.safe_dump(_plain(v), default_flow_style=True, width=1 << 20).strip()
-            pairs.append((p, text.removesuffix("\n...").strip()))
-        return pairs
-    return [parse_override(o) for o in overrides]
+        except (yaml.YAMLError, TypeError, ValueError):
+            raise ScenarioError(
+                f"{SET} {path}: {_what(v)} is not a number, string, list or mapping"
+            ) from None
+        pairs.append((path, text.removesuffix("\n...").strip()))
+    return pairs
+
+
+def _what(x: Any) -> str:
+    """A value's type in a message (never its text: it may be anything)."""
+    name = type(x).__name__
+    return f"{'an' if name[:1].lower() in 'aeiou' else 'a'} {name}"
 
 
 def load_scenarios(
@@ -616,12 +655,21 @@ def load_scenarios(
 
 
 def _plain(v: Any) -> Any:
-    """Tuples -> lists, recursively, None entries of mappings dropped (defaults), so the result is
-    YAML/JSON-safe and reads back as the same scenario."""
-    if isinstance(v, dict):
+    """Tuples -> lists, recursively, None entries of mappings dropped (defaults), numbers of numpy,
+    Decimal and Fraction as Python's, numpy arrays as lists, so the result is YAML/JSON-safe and
+    reads back as the same scenario (a notebook's np.linspace values work as overrides)."""
+    if isinstance(v, Mapping):
         return {k: _plain(x) for k, x in v.items() if x is not None}
     if isinstance(v, tuple | list):
         return [_plain(x) for x in v]
+    if v is None or type(v) in (bool, int, float, str):  # exactly: np.float64 is a float subclass
+        return v
+    if isinstance(v, numbers.Integral):
+        return int(v)
+    if isinstance(v, numbers.Real | decimal.Decimal):
+        return float(v)
+    if type(v).__module__ == "numpy" and hasattr(v, "tolist"):  # an ndarray or a numpy scalar
+        return _plain(v.tolist())
     return v
 
 
