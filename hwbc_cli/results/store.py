@@ -37,9 +37,10 @@ import pandas as pd
 
 from hwbc_cli import __version__
 from hwbc_cli.experiment.loop import LOG_EVERY, Outcome
+from hwbc_cli.experiment.quantities import QUANTITIES
 from hwbc_cli.experiment.scenario import Scenario
 from hwbc_cli.results import confine, provenance
-from hwbc_cli.results.metrics import summarize
+from hwbc_cli.results.metrics import RUN_COLUMNS, SUMMARY_COLUMNS, summarize
 from hwbc_cli.results.timeseries import FLOAT_FORMAT, TimeseriesWriter, read_timeseries, signals_held
 
 log = logging.getLogger(__name__)
@@ -67,6 +68,26 @@ def scenario_hash(scenario: Scenario) -> str:
     if scenario.overrides:  # a run with --set never mixes with the file's, even if a value is unchanged
         text += json.dumps(scenario.overrides)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def summary_rows(
+    scenario: Scenario, variant: str, df: pd.DataFrame | None, info: dict[str, Any]
+) -> pd.DataFrame:
+    """One run's rows of summary.csv (SUMMARY_COLUMNS, RUN_COLUMNS): the statistics of its time series
+    (metrics.summarize, the recovery time after the scenario's last push), its status (run_status of
+    its run.json) and the joints that touched a limit; without a time series (a run that could not
+    write one) empty statistics. The one maker of these rows: summary.csv and every sweep record."""
+    if df is not None:
+        stats = summarize(
+            df, scenario.name, variant, scenario.evaluate, scenario.steady_state_window, scenario.push_end
+        )
+    else:
+        stats = pd.DataFrame([{"scenario": scenario.name, "variant": variant, "quantity": q, "unit": QUANTITIES[q],
+                               "peak": math.nan, "rms": math.nan, "steady_state": math.nan}
+                              for q in scenario.evaluate], columns=list(SUMMARY_COLUMNS))  # fmt: skip
+    stats["status"] = info.get("status", "error")
+    stats["joint_limits"] = "+".join(info.get("joint_limits", {}).get("touched", {}))
+    return stats[[*SUMMARY_COLUMNS, *RUN_COLUMNS]]
 
 
 def summary_columns(scenario: Scenario) -> list[str]:
@@ -231,12 +252,7 @@ class ResultsStore:
         for variant, info in included.items():
             df = read_timeseries(folder / variant / "timeseries.csv", needed)
             series[variant] = (df, info)
-            stats = summarize(
-                df, scenario.name, variant, scenario.evaluate, scenario.steady_state_window, scenario.push_end
-            )
-            stats["status"] = info["status"]
-            stats["joint_limits"] = "+".join(info.get("joint_limits", {}).get("touched", {}))
-            frames.append(stats)
+            frames.append(summary_rows(scenario, variant, df, info))
         summary = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
         if frames:
             text = summary.to_csv(index=False, float_format=FLOAT_FORMAT)

@@ -26,9 +26,6 @@ from typing import Any
 
 from hwbc_cli.experiment.scenario import Scenario
 
-SUMMARY_COLUMNS = ("scenario", "variant", "quantity", "unit", "peak", "rms", "steady_state", "status",
-                   "joint_limits")  # fmt: skip
-
 
 def identity() -> dict[str, Any]:
     """What the client compares across workers before it submits anything: the code and packages."""
@@ -41,26 +38,16 @@ def identity() -> dict[str, Any]:
 
 
 def summary_csv(timeseries: Path | None, scenario: Scenario, variant: str, info: dict[str, Any]) -> str:
-    """The run's summary.csv rows (results/store.py `finish`, minus the figure); without a time series
-    (a run that could not write one) one row per evaluated quantity with empty statistics."""
-    import pandas as pd
-
-    from hwbc_cli.results.metrics import summarize
+    """The run's summary.csv rows, made by the maker of summary.csv (results/store.py summary_rows),
+    in its format: a sweep point's rows are those `hwbc run` writes for the same scenario."""
+    from hwbc_cli.results.store import summary_columns, summary_rows
     from hwbc_cli.results.timeseries import FLOAT_FORMAT, read_timeseries
 
+    df = None
     if timeseries is not None and timeseries.is_file():
-        df = read_timeseries(timeseries)
-        stats = summarize(df, scenario.name, variant, scenario.evaluate, scenario.steady_state_window)
-    else:
-        from hwbc_cli.experiment.quantities import QUANTITIES
-
-        stats = pd.DataFrame([{"scenario": scenario.name, "variant": variant, "quantity": q, "unit": QUANTITIES[q],
-                               "peak": float("nan"), "rms": float("nan"), "steady_state": float("nan")}
-                              for q in scenario.evaluate])  # fmt: skip
-    stats["status"] = info.get("status", "error")
-    stats["joint_limits"] = "+".join(info.get("joint_limits", {}).get("touched", {}))
+        df = read_timeseries(timeseries, summary_columns(scenario))
     buf = io.StringIO()
-    stats[list(SUMMARY_COLUMNS)].to_csv(buf, index=False, float_format=FLOAT_FORMAT)
+    summary_rows(scenario, variant, df, info).to_csv(buf, index=False, float_format=FLOAT_FORMAT)
     return buf.getvalue()
 
 
