@@ -107,6 +107,7 @@ def _check_rows(ts, t_end: float | None = None) -> None:
 def test_sigkill_leaves_every_flushed_second_readable_and_a_run_json_that_is_not_ok(tmp_path):
     out = tmp_path / "out"
     csv = out / "com_step" / "hro" / "timeseries.csv"
+    launched = time.time()
     run = Proc("run", str(short_scenario(tmp_path, **LONG)), "--variant", "hro", "--out", str(out))
     run.wait_for(lambda: _rows(csv) >= 2 * FLUSH_ROWS, "two flushed seconds")
     run.signal(signal.SIGKILL)
@@ -116,10 +117,12 @@ def test_sigkill_leaves_every_flushed_second_readable_and_a_run_json_that_is_not
     _check_rows(ts)
     assert ts["t"].iloc[0] == pytest.approx(-0.5)  # from the first tick of the settling phase on
     info = json.loads((csv.parent / "run.json").read_text())
-    assert info["status"] == "running" and info["writer"] == {
-        "host": socket.gethostname(),
-        "pid": run.proc.pid,
-    }
+    writer = info["writer"]
+    assert info["status"] == "running" and (writer["host"], writer["pid"]) == (
+        socket.gethostname(),
+        run.proc.pid,
+    )
+    assert launched - 1.0 <= writer["process_start"] <= launched + 5.0  # the process, not only its pid
     status, reason = run_status(info)
     assert status == "interrupted" and f"pid {run.proc.pid}" in reason
     assert not (out / "com_step" / "summary.csv").exists()
