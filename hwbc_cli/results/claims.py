@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import pandas as pd
 
@@ -41,8 +42,13 @@ def evaluate(scenario: str, claim: Claim, summary: pd.DataFrame) -> Verdict:
     """summary: rows of summary.csv (any scenarios; with `status` and `joint_limits` columns when the
     results have them). The ratio's numerator is the largest subject value, its denominator the
     smallest of the others (for 'about equal for all': max/min)."""
-    rows = summary[(summary["scenario"] == scenario) & (summary["quantity"] == claim.quantity)]
-    values = dict(zip(rows["variant"], rows[claim.statistic], strict=True))
+    return _judge(scenario, claim, summary.to_dict("records"))
+
+
+def _judge(scenario: str, claim: Claim, summary: list[dict[str, Any]]) -> Verdict:
+    """evaluate, on the summary's rows as records (plain Python: no pandas indexing per claim)."""
+    rows = [r for r in summary if r["scenario"] == scenario and r["quantity"] == claim.quantity]
+    values = {r["variant"]: r[claim.statistic] for r in rows}
     involved = tuple(dict.fromkeys(claim.subject + claim.others))
     if any(v not in values for v in involved):
         return Verdict(scenario, claim, math.nan, None)
@@ -55,10 +61,12 @@ def evaluate(scenario: str, claim: Claim, summary: pd.DataFrame) -> Verdict:
     return Verdict(scenario, claim, ratio, claim.low <= ratio <= claim.high)
 
 
-def _not_ok(rows: pd.DataFrame, variants: tuple[str, ...]) -> list[str]:
+def _not_ok(rows: list[dict[str, Any]], variants: tuple[str, ...]) -> list[str]:
     """'variant status' or 'variant at joint limit (joints)' for the runs a claim cannot rest on."""
     out = []
-    for _, row in rows[rows["variant"].isin(variants)].iterrows():
+    for row in rows:
+        if row["variant"] not in variants:
+            continue
         status = str(row.get("status", "ok"))
         limits = row.get("joint_limits", "")
         limits = "" if not isinstance(limits, str) else limits
@@ -70,5 +78,10 @@ def _not_ok(rows: pd.DataFrame, variants: tuple[str, ...]) -> list[str]:
 
 
 def evaluate_all(summary: pd.DataFrame, claims: dict[str, tuple[Claim, ...]]) -> list[Verdict]:
-    """Every scenario's claims (claims: scenario name → its claims) on the summary."""
-    return [evaluate(name, c, summary) for name, cs in claims.items() for c in cs]
+    """Every scenario's claims (claims: scenario name → its claims) on the summary. The rows are
+    turned into records once and split by scenario: filtering the whole frame per claim made a
+    folder of 2000 scenarios cost 2000² row comparisons and pandas indexing (issue 29, item 10)."""
+    rows: dict[str, list[dict[str, Any]]] = {}
+    for r in summary.to_dict("records") if claims else []:
+        rows.setdefault(r["scenario"], []).append(r)
+    return [_judge(name, c, rows.get(name, [])) for name, cs in claims.items() for c in cs]

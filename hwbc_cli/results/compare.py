@@ -572,20 +572,24 @@ def _one_configuration(runs: list[_Run], problems: _Problems) -> None:
 
 def metrics_table(summary: pd.DataFrame) -> pd.DataFrame:
     """Rows: scenario, quantity, statistic; columns: the variants (value, with the run status if not
-    ok and the joints that touched a limit)."""
+    ok and the joints that touched a limit). From the rows as records, grouped once (pandas indexing
+    per cell made 2000 scenarios take minutes)."""
     variants = [v for v in VARIANTS if v in set(summary["variant"])]
+    groups: dict[tuple[str, str], dict[str, dict[str, Any]]] = {}
+    for rec in summary.to_dict("records"):
+        groups.setdefault((rec["scenario"], rec["quantity"]), {}).setdefault(rec["variant"], rec)
     rows = []
-    for (scenario, quantity), grp in summary.groupby(["scenario", "quantity"], sort=False):
-        unit = grp["unit"].iloc[0]
-        by_variant = grp.set_index("variant")
+    for (scenario, quantity), by_variant in groups.items():
+        unit = next(iter(by_variant.values()))["unit"]
         for stat in STATS:
             row = {"scenario": scenario, "quantity": f"{quantity} [{unit}]", "statistic": stat}
             for v in variants:
-                if v in by_variant.index:
-                    val = f"{by_variant.loc[v, stat]:.3g}"
-                    notes = [str(by_variant.loc[v].get("status", "ok"))]
-                    limits = by_variant.loc[v].get("joint_limits", "")
-                    notes = [n for n in notes if n != "ok"] + ([f"joint limit: {limits}"] if limits else [])
+                if v in by_variant:
+                    rec = by_variant[v]
+                    val = f"{rec[stat]:.3g}"
+                    limits = rec.get("joint_limits", "")
+                    notes = [n for n in [str(rec.get("status", "ok"))] if n != "ok"]
+                    notes += [f"joint limit: {limits}"] if limits else []
                     row[v] = f"{val} ({'; '.join(notes)})" if notes else val
                 else:
                     row[v] = "–"
