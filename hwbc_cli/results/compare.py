@@ -211,6 +211,32 @@ def _load_scenario(
     return pd.DataFrame(records, columns=header), first.claims, provenance
 
 
+def check_summary(
+    path: Path, scenario: str, evaluate: tuple[str, ...] | None
+) -> tuple[pd.DataFrame | None, list[str]]:
+    """A summary.csv outside a scenario folder (a sweep record's) checked as compare checks one (bytes,
+    header, every row, duplicates, and with `evaluate` completeness): (its rows, statistics as floats;
+    None if damaged) and the problems, `PATH[:LINE]: what is wrong`."""
+    problems = _Problems()
+    header, rows = _summary_rows(path, scenario, problems)
+    if header is not None and not problems.count(path) and evaluate is not None:
+        _complete(path, rows, list(dict.fromkeys(r.cells["variant"] for r in rows)), evaluate, problems)
+    if header is None or problems.count(path):
+        return None, problems.lines()
+    return pd.DataFrame([{**r.cells, **r.stats} for r in rows], columns=header), []
+
+
+def check_statistics(rec: dict[str, str], scenario: str) -> list[str]:
+    """What is wrong with one summary row given as text (scenario, variant, quantity, unit, status,
+    peak, rms, steady_state), by the rules of a summary.csv row; [] if nothing."""
+    return _check_row(rec, scenario)[1]
+
+
+def claim_problem(item: Any) -> tuple[str, str] | None:
+    """(field path below the claim, what is wrong) for a claim as run.json holds it, else None."""
+    return _claim_problem(item)
+
+
 def _target(link: Path) -> str:
     target = Path(os.path.realpath(link))
     return f"{target}" + ("" if target.exists() else " (which does not exist)")

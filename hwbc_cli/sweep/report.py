@@ -175,7 +175,7 @@ def write_report(out: Path) -> dict[str, Any]:
     path = out / records.PARQUET
     if not path.is_file():
         raise HwbcError(f"{out}: no {records.PARQUET} yet (run the sweep; an interrupted one writes it too)")
-    df = pd.read_parquet(path)
+    df = records.read_parquet(out)
     axes = varying(df)
     ct = claim_table(df, meta.get("claims", {})) if not df.empty else pd.DataFrame()
     random = meta["sweep"].get("mode") == "random"

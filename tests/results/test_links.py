@@ -119,4 +119,7 @@ def test_a_sweep_record_behind_a_link_is_neither_written_nor_read(tmp_path):
     os.unlink(out / "points" / "abc123")
     records.check_links(out)  # and a clean folder passes
     records.write_record(out, "abc123", "hro", result, {"point_id": "abc123"})
-    assert records.read_record(out, "abc123", "hro") is not None
+    assert (
+        json.loads((out / "points" / "abc123" / "hro" / "run.json").read_text())["sweep"]["point_id"]
+        == "abc123"
+    )
