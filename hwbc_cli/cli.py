@@ -732,10 +732,11 @@ def sweep(
     if json_out:
         _echo(json.dumps({"folder": str(out), "parquet": str(out / "sweep.parquet"), "runs": c.total,
                                "done": c.done, "skipped": c.skipped, "failed": c.failed, "fell": c.fell,
-                               "lost": result.lost, "lost_to_cluster": c.lost,
+                               "lost": result.lost, "lost_to_cluster": c.lost, "other_code": c.other_code,
                                "interrupted": interrupted or None}, indent=2))  # fmt: skip
     else:
         lost = f", {c.lost} lost to the cluster" if c.lost else ""
+        lost += f", {c.other_code} from workers of other code" if c.other_code else ""
         _say("note", f"{c.done} of {c.total} runs recorded ({c.skipped} found finished, {c.fell} fell, "
                      f"{c.failed} failed{lost}); {out / 'sweep.parquet'}, report: {out / 'report.md'}")  # fmt: skip
         if not quiet and not interrupted:
@@ -744,6 +745,8 @@ def sweep(
         why = f"interrupted ({interrupted}): " if interrupted else ""
         if c.lost:
             why += f"{c.lost} lost to the cluster (a worker or the scheduler went away): "
+        if c.other_code:
+            why += f"{c.other_code} ran on workers of other code (not recorded; rerun with workers of the same code): "
         _say(
             "warning", f"{why}{c.total - c.done} runs have no result: rerun the same command to complete them"
         )

@@ -6,10 +6,11 @@ and MuJoCo; one run per core). `--scheduler tcp://HOST:8786`: an existing cluste
 at the same revision.
 
 Results of two code revisions or package sets would mix in one table without anyone noticing, so
-before anything is submitted every worker reports `worker.identity()` (the git revision and package
-versions its runs would record, hwbc_cli.results.provenance.of_this_process) and the sweep refuses
-to start if any differs from the client's: one line naming the worker and what differs. A worker
-that joins later is caught by the same comparison on each run.json it returns (runner.py).
+before anything is submitted every worker reports `worker.identity()` (the git revision, the digest
+of uncommitted sources and the package versions its runs would record, hwbc_cli.results.provenance)
+and the sweep refuses to start if any differs from the client's: one line naming the worker and what
+differs. A worker that joins later is caught by the same comparison on every record it returns (its
+run.json's provenance and identity, runner.py): not recorded, and the sweep exits 1.
 
 What listens: the local cluster binds 127.0.0.1 only (scheduler, workers, nannies and the HTTP
 servers dask always starts), with no dashboard unless asked for (`--dashboard`: on 127.0.0.1 too) and
@@ -169,6 +170,10 @@ def differences(mine: dict[str, Any], theirs: dict[str, Any]) -> list[str]:
     out = []
     if theirs.get("git_revision") != mine["git_revision"]:
         out.append(f"git revision {theirs.get('git_revision')} (here {mine['git_revision']})")
+    if theirs.get("source", "") != mine.get("source", ""):
+        out.append(
+            f"uncommitted changes {theirs.get('source') or 'none'} (here {mine.get('source') or 'none'})"
+        )
     if theirs.get("hwbc_version") != mine["hwbc_version"]:
         out.append(f"hwbc {theirs.get('hwbc_version')} (here {mine['hwbc_version']})")
     pk, mk = theirs.get("packages", {}), mine["packages"]

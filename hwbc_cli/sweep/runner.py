@@ -36,11 +36,11 @@ import pandas as pd
 
 from hwbc_cli.errors import HwbcError
 from hwbc_cli.results.lock import LOCK_FILE, folder_lock
-from hwbc_cli.results.provenance import of_this_process
+from hwbc_cli.results.provenance import revision_identity
 from hwbc_cli.results.store import write_atomic
 from hwbc_cli.sweep import cluster, records
 from hwbc_cli.sweep.spec import Base, Point, SweepSpec, bases, grid_values, group_key, points, resolve
-from hwbc_cli.sweep.worker import run_task
+from hwbc_cli.sweep.worker import identity, run_task
 
 log = logging.getLogger(__name__)
 
@@ -54,7 +54,8 @@ class Counts:
     skipped: int = 0  # of done: found on disk
     failed: int = 0  # runs that ended error
     fell: int = 0
-    lost: int = 0  # lost to the cluster (worker died, scheduler gone, other revision): no result, rerun
+    lost: int = 0  # lost to the cluster (worker died, scheduler gone): no result, rerun
+    other_code: int = 0  # returned by a worker of other code (joined after the check): not recorded, rerun
     workers: int = 0
     dashboard: str = ""  # the local cluster's dashboard address, if asked for
     started: float = field(default_factory=time.monotonic)
@@ -93,6 +94,7 @@ class _Session:
         self.keys: list[tuple[str, str]] = []  # every task of this sweep, for the parquet
         self.lost = 0
         self._warned: set[str] = set()
+        self.identity = identity()  # what every record a worker returns must have been made with
 
     def ensure_client(self) -> Any:
         if self.client is None:
@@ -156,21 +158,38 @@ class _Session:
                 self._warned.add(type(exc).__name__)
                 log.error("lost to the cluster: %s: %s (not a result: the next run does it)",
                           type(exc).__name__, " ".join(str(exc).split())[:200])  # fmt: skip
-        info = json.loads(res["run_json"])
-        if info.get("git_revision", self.revision) != self.revision:
-            self._lose()
-            w = res.get("worker", "?")
-            if w not in self._warned:
-                self._warned.add(w)
-                log.error("worker %s ran git %s, not %s (it joined after the check?): its runs are not recorded",
-                          w, info.get("git_revision"), self.revision)  # fmt: skip
-            return None
+        else:
+            diff = self._other_code(res)
+            if diff:
+                self.lost += 1
+                self.counts.other_code += 1
+                w = str(res.get("worker", "?"))
+                if w not in self._warned:
+                    self._warned.add(w)
+                    log.error("worker %s runs other code (it joined after the check?): %s; its runs are not "
+                              "recorded: rerun with workers of the same code", w, "; ".join(diff))  # fmt: skip
+                return None
         info = records.write_record(self.out, p.point_id, v, res, sweep)
         if sweep.get("retry"):
             self._lose()
             return None  # no result (a bisect bracket stops short; the rerun completes it)
         self._count(info)
         return info
+
+    def _other_code(self, res: dict[str, Any]) -> list[str]:
+        """How the code a worker's record was made with differs from the client's (cluster.differences):
+        its run.json's provenance (git revision, hwbc version, packages) over the identity the worker
+        sent along (also the digest of uncommitted sources); [] if the same."""
+        try:
+            info = json.loads(res["run_json"])
+        except (KeyError, TypeError, ValueError):
+            return ["no readable run.json"]
+        theirs = dict(res.get("identity") or {}) if isinstance(res.get("identity"), dict) else {}
+        if isinstance(info, dict):
+            theirs.update({k: info[k] for k in ("git_revision", "hwbc_version", "packages") if k in info})
+        if not isinstance(theirs.get("packages"), dict):
+            theirs["packages"] = {}
+        return cluster.differences(self.identity, theirs)
 
     def _lose(self) -> None:
         self.lost += 1
@@ -210,7 +229,7 @@ def meta(spec: SweepSpec, revision: str, bs: Sequence[Base]) -> dict[str, Any]:
 
 def plan(spec: SweepSpec) -> list[Point]:
     """Every point, resolved (SweepError before anything is written); bisect: the brackets' ends."""
-    return points(spec, of_this_process()[0])
+    return points(spec, revision_identity())
 
 
 def run_sweep(
@@ -273,7 +292,7 @@ def _run_sweep(
     planned: list[Point] | None,
     report: bool,
 ) -> SweepResult:
-    revision = of_this_process()[0]
+    revision = revision_identity()
     pts = planned if planned is not None else points(spec, revision)
     bs = bases(spec)
     notify = notify or (lambda c: None)

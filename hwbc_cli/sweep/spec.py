@@ -159,7 +159,8 @@ class Point:
 
 def point_id(scenario: Scenario, revision: str) -> str:
     """Stable over reruns of the same code: the resolved scenario (scenario_hash covers every field,
-    the robot's files and the overrides) and the git revision."""
+    the robot's files and the overrides) and the code revision (provenance.revision_identity: the git
+    revision and the digest of uncommitted sources)."""
     return hashlib.sha256(f"{scenario_hash(scenario)} {revision}".encode()).hexdigest()[:16]
 
 

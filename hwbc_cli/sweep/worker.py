@@ -28,13 +28,14 @@ from hwbc_cli.experiment.scenario import Scenario
 
 
 def identity() -> dict[str, Any]:
-    """What the client compares across workers before it submits anything: the code and packages."""
+    """What the client compares across workers before it submits anything, and on every record a
+    worker returns: the code (git revision, the digest of uncommitted sources) and packages."""
     from hwbc_cli import __version__
     from hwbc_cli.results import provenance
 
     revision, packages = provenance.of_this_process()
-    return {"git_revision": revision, "packages": dict(packages), "hwbc_version": __version__,
-            "host": socket.gethostname(), "pid": os.getpid()}  # fmt: skip
+    return {"git_revision": revision, "source": provenance.source_of_this_process(), "packages": dict(packages),
+            "hwbc_version": __version__, "host": socket.gethostname(), "pid": os.getpid()}  # fmt: skip
 
 
 def summary_csv(timeseries: Path | None, scenario: Scenario, variant: str, info: dict[str, Any]) -> str:
@@ -72,5 +73,5 @@ def run_task(scenario: Scenario, variant: str, keep_timeseries: bool = False) ->
         data = ts.read_bytes() if keep_timeseries and ts.is_file() else None
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    return {"run_json": text, "summary_csv": summary, "timeseries": data,
+    return {"run_json": text, "summary_csv": summary, "timeseries": data, "identity": identity(),
             "worker": f"{socket.gethostname()}-{os.getpid()}", "elapsed_s": time.perf_counter() - t0}  # fmt: skip
