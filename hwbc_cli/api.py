@@ -25,6 +25,7 @@ from functools import cached_property
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 import yaml
 
@@ -68,6 +69,8 @@ def load(
         return scenario_from_dict(source.to_dict(), robots, robot, set, source=str(source.path))
     if isinstance(source, Mapping):
         return scenario_from_dict(source, robots, robot, set)
+    if not isinstance(source, str | Path):
+        raise HwbcError(f"load: expected a file path, a mapping or a Scenario, got {_what(source)}")
     if Path(source).is_dir():
         raise HwbcError(f"{source}: a folder holds several scenarios; use load_all")
     return load_scenario(source, robots, robot, set)
@@ -82,7 +85,16 @@ def load_all(
 ) -> list[Scenario]:
     """Scenarios from files, folders (every *.yaml in them), mappings or Scenarios; the overrides and
     the robot apply to each. Names must be unique (their results share a folder)."""
-    items = [sources] if isinstance(sources, str | Path | Mapping | Scenario) else list(sources)
+    if isinstance(sources, str | Path | Mapping | Scenario):
+        items = [sources]
+    elif isinstance(sources, Iterable) and not isinstance(sources, bytes):
+        items = list(sources)
+    else:
+        raise HwbcError(f"expected scenario files, folders, mappings or Scenarios, got {_what(sources)}")
+    if not items:
+        raise HwbcError("no scenarios given")
+    if wrong := [x for x in items if not isinstance(x, str | Path | Mapping | Scenario)]:
+        raise HwbcError(f"expected scenario files, folders, mappings or Scenarios, got {_what(wrong[0])}")
     files = [x for x in items if isinstance(x, str | Path)]
     out = load_scenarios(files, robots, robot, set) if files else []
     out += [load(x, set=set, robot=robot, robots=robots) for x in items if not isinstance(x, str | Path)]
@@ -152,6 +164,29 @@ def fresh_folder(root: Path = RUNS_ROOT) -> Path:
     return folder
 
 
+def _what(x: Any) -> str:
+    """A value's type in a message (not its text)."""
+    name = type(x).__name__
+    return f"{'an' if name[:1].lower() in 'aeiou' else 'a'} {name}"
+
+
+def _variant_names(variants: str | Sequence[str] | None) -> list[str]:
+    """`variants` as a list of distinct names: None is every variant (an empty list is refused: it
+    would run none, or silently all)."""
+    if variants is None:
+        return []
+    if isinstance(variants, str):
+        variants = [variants]
+    if not isinstance(variants, Iterable) or isinstance(variants, bytes | Mapping):
+        raise HwbcError(f"variants: expected variant names (e.g. ['hro']) or None, got {_what(variants)}")
+    names = list(variants)
+    if not names:
+        raise HwbcError("variants: an empty list runs nothing; give names, or None for every variant")
+    if bad := [v for v in names if not isinstance(v, str)]:
+        raise HwbcError(f"variants: expected names (strings), got {_what(bad[0])}")
+    return list(dict.fromkeys(names))
+
+
 def check_variants(scenarios: Sequence[Scenario], variants: Sequence[str]) -> None:
     """Every variant asked for is known and listed by every scenario."""
     for v in variants:
@@ -179,32 +214,53 @@ def run(
     MuJoCo; write the results folder `out` (default: fresh_folder()) as `hwbc run` does; return
     its Results. jobs > 1 runs in parallel processes. Bad input raises HwbcError before anything is
     written; a run that falls or fails is a Run with that status, not an exception; Ctrl-C stops the
-    batch (KeyboardInterrupt, the runs done so far are on disk)."""
+    batch (KeyboardInterrupt, the runs done so far are on disk). variants: names (one name as a
+    string), None for every variant each scenario lists; jobs: an int >= 1; out: a path or None."""
+    wanted = _variant_names(variants)
+    if isinstance(jobs, bool) or not isinstance(jobs, int | np.integer) or jobs < 1:
+        raise HwbcError(f"jobs: expected a whole number >= 1, got {jobs!r}" if isinstance(jobs, int | float)
+                        else f"jobs: expected a whole number >= 1, got {_what(jobs)}")  # fmt: skip
+    if out is not None and not isinstance(out, str | Path):
+        raise HwbcError(f"out: expected a folder path or None, got {_what(out)}")
+    if progress is not None and not callable(progress):
+        raise HwbcError(f"progress: expected a function (key, fraction) or None, got {_what(progress)}")
     loaded = load_all(scenarios, set=set, robot=robot)
-    wanted = list(dict.fromkeys(variants or []))
     check_variants(loaded, wanted)
     folder = Path(out) if out is not None else fresh_folder()
     check_usable(folder)
     pairs = [(s, v) for s in loaded for v in (wanted or s.variants)]
-    records = run_batch(pairs, folder, jobs, progress)
+    records = run_batch(pairs, folder, int(jobs), progress)
     return Results(folder, loaded, [Run.from_record(r) for r in records])
 
 
 def open_results(folder: str | Path) -> Results:
     """The Results of an existing results folder (`hwbc run --out`, `make reproduce-figures`)."""
+    if not isinstance(folder, str | Path):
+        raise HwbcError(f"open_results: expected a folder path, got {_what(folder)}")
     folder = Path(folder)
     if not folder.is_dir():
         raise HwbcError(f"{folder}: no such folder")
-    runs = []
+    runs, problems = [], []
     for info_file in sorted(folder.glob("*/*/run.json")):
+        vdir = info_file.parent
+        if vdir.is_symlink() or vdir.parent.is_symlink():  # an alias would read runs twice or from elsewhere
+            link = vdir if vdir.is_symlink() else vdir.parent
+            problems.append(f"{link}: a symbolic link; open_results reads no run through a link (remove it)")
+            continue
         try:
             info = json.loads(info_file.read_text())
-        except (OSError, ValueError) as exc:
-            raise HwbcError(f"{info_file}: unreadable ({exc})") from None
-        status, reason = run_status(info)
-        touched = tuple(info.get("joint_limits", {}).get("touched", {}))
-        vdir = info_file.parent
-        runs.append(Run(vdir.parent.name, vdir.name, status, reason, vdir, touched))
+            if not isinstance(info, dict):
+                raise ValueError(f"a JSON {type(info).__name__}, not the object hwbc writes")
+            touched = tuple(info.get("joint_limits", {}).get("touched", {}))
+        except (OSError, ValueError, AttributeError) as exc:
+            problems.append(f"{info_file}: unreadable ({exc})")
+            continue
+        runs.append(Run(vdir.parent.name, vdir.name, *run_status(info), vdir, touched))
+    for name in dict.fromkeys(r.scenario for r in runs):  # the summaries, checked as compare checks them
+        if (path := folder / name / "summary.csv").is_file():
+            problems += tables.check_summary(path, name, None)[1]
+    if problems:
+        raise HwbcError(*problems)
     if not runs:
         raise HwbcError(f"{folder}: no runs (no <scenario>/<variant>/run.json)")
     return Results(folder, [], runs)
@@ -222,6 +278,9 @@ def compare(
     a = old, b = new (kind scenario, metric or claim; old, new, change, rel_change, flagged, note),
     a metric flagged when it moved by more than max(tolerance·|old|, floor). Damaged folders raise
     HwbcError with every problem."""
+    for x in (a, b):
+        if x is not None and not isinstance(x, Results | str | Path):
+            raise HwbcError(f"compare: expected a Results or a results folder's path, got {_what(x)}")
     old = tables.read_results(a.folder if isinstance(a, Results) else Path(a))
     if b is None:
         return tables.tidy(old)
