@@ -967,8 +967,12 @@ def view(
 @app.command("push-limit")
 def push_limit(
     scenario: Annotated[
-        Path, typer.Argument(help="the scenario file to push (its pushes and timing are replaced)")
-    ] = Path("scenarios/push_recovery.yaml"),
+        Path | None,
+        typer.Argument(
+            help="the scenario file to push (its pushes and timing are replaced; default: the "
+            "checkout's scenarios/push_recovery.yaml, from any folder)"
+        ),
+    ] = None,
     robot: Annotated[list[str] | None, typer.Option(help="robot (repeatable; default: the file's)")] = None,
     variant: Annotated[
         list[str] | None, typer.Option(help="variant (repeatable; default: the file's)")
@@ -990,10 +994,12 @@ def push_limit(
     """The largest push on the pelvis each variant survives, per direction: a bisection over the
     impulse (hwbc_cli/pushlimit.py; short runs: settle 1 s, push at 0.5 s, 3 s). Prints the table."""
     from hwbc_cli import pushlimit
+    from hwbc_cli.api import SCENARIOS_DIR
     from hwbc_cli.control.variants import get_variant
     from hwbc_cli.experiment.scenario import load_scenario
 
     _logging(debug)
+    scenario = scenario if scenario is not None else SCENARIOS_DIR / "push_recovery.yaml"
     try:
         pushlimit.check_options(first, tol, rel_tol)
         for v in variant or []:

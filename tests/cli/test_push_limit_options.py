@@ -3,6 +3,8 @@ run (issue 29: --tol 0, --tol -1 and --first -5 gave a ValueError traceback)."""
 
 from __future__ import annotations
 
+import json
+
 import pytest
 from helpers import hwbc
 
@@ -33,3 +35,13 @@ def test_an_unusable_bisection_option_is_one_line_and_exit_2(tmp_path, option, s
 def test_bisect_threshold_names_what_it_needs():
     with pytest.raises(ValueError, match=r"0 < abs_tol < inf and 0 <= rel_tol < 1, got first 16, abs_tol 0"):
         bisect_threshold(lambda x: True, 16.0, abs_tol=0.0)
+
+
+def test_push_limit_runs_from_any_folder(tmp_path):
+    """The default scenario is the checkout's scenarios/push_recovery.yaml wherever the command runs
+    (it was a path relative to the current folder: outside the checkout, 'no such file')."""
+    res = hwbc("push-limit", "--variant", "hro", "--direction", "forward", "--first", "8", "--tol", "4",
+               "--rel-tol", "0.2", "--out", str(tmp_path / "pl"), cwd=tmp_path)  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    (record,) = json.loads((tmp_path / "pl" / "push_limit.json").read_text())
+    assert record["variant"] == "hro" and record["survived"] >= 8.0 and record["failed"] > record["survived"]
