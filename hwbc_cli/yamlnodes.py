@@ -33,6 +33,28 @@ T = TypeVar("T")
 D = TypeVar("D")  # a placeholder's type
 
 
+def _beside(value: float, limit: float) -> str:
+    """value as %g, or with every digit where %g would read like the limit (3600.0000001, not 3600)."""
+    return repr(value) if f"{value:g}" == bound(limit) and value != limit else f"{value:g}"
+
+
+def yaml12_numbers(node: Node) -> Node:
+    """The tree with every plain (unquoted) scalar that YAML 1.2 reads as a number but YAML 1.1
+    (PyYAML) as a string, such as 2e0 or 1e3, tagged a float: read as the scenario reader reads
+    numbers. Quoted strings stay strings."""
+    todo = [node]
+    while todo:
+        n = todo.pop()
+        if isinstance(n, ScalarNode):
+            if n.tag == _TAG + "str" and n.style is None and _PLAIN_NUMBER_RE.match(n.value):
+                n.tag = _TAG + "float"
+        elif isinstance(n, SequenceNode):
+            todo += n.value
+        elif isinstance(n, MappingNode):
+            todo += [v for _, v in n.value]
+    return node
+
+
 def bound(x: float) -> str:
     """A bound in a message: an int as written (a seed's 4294967295), a float as %g (1e+06)."""
     return str(x) if isinstance(x, int) else f"{x:g}"
@@ -376,9 +398,11 @@ class NodeReader:
         if unit or why or (low is not None and high is not None):
             allowed = f" ({limits.describe(field_name(path))})"
         if low is not None and (value < low or (strict and value == low)):
-            self.fail(node, path, f"{value:g} must be {'>' if strict else '>='} {bound(low)}{allowed}")
+            self.fail(
+                node, path, f"{_beside(value, low)} must be {'>' if strict else '>='} {bound(low)}{allowed}"
+            )
         if high is not None and value > high:
-            self.fail(node, path, f"{value:g} must be <= {bound(high)}{allowed}")
+            self.fail(node, path, f"{_beside(value, high)} must be <= {bound(high)}{allowed}")
         return value
 
     def within(self, node: Node, path: str, limits: Limits) -> float:

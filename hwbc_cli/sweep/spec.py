@@ -56,7 +56,7 @@ from hwbc_cli.control.variants import VARIANTS
 from hwbc_cli.errors import HwbcError, ScenarioError
 from hwbc_cli.experiment.scenario import Scenario, load_scenario
 from hwbc_cli.results.store import scenario_hash
-from hwbc_cli.yamlnodes import NAME_RE, Limits, NodeReader, compose_file, join, override_path
+from hwbc_cli.yamlnodes import NAME_RE, Limits, NodeReader, compose_file, join, override_path, yaml12_numbers
 
 MAX_BYTES = 1_000_000
 MAX_TASKS = 10_000  # points × variants: more is a cluster job of days, or a typo in a count
@@ -340,6 +340,9 @@ class _Reader(NodeReader):
             if not items:
                 self.fail(g, gp, "must not be empty")
             vals = tuple(self.value(x, join(gp, i)) for i, x in enumerate(items))
+            for i, v in enumerate(vals):  # 2 and 2.0 are one point: listed twice, it would be counted twice
+                if any(v == w and isinstance(v, bool) == isinstance(w, bool) for w in vals[:i]):
+                    self.note(items[i], join(gp, i), "is listed before (2 and 2.0 are the same value)")
             if scale and not all(_is_number(v) for v in vals):
                 self.fail(g, gp, "scale: true needs numbers (the factors)")
             return Axis(name, path, kind, vals, scale=scale, line=line,
@@ -389,7 +392,7 @@ class _Reader(NodeReader):
             elif isinstance(n, MappingNode):
                 todo += [(x, join(p, str(k.value) if isinstance(k, ScalarNode) else "?")) for k, v in n.value
                          for x in (k, v)]  # fmt: skip
-        return _construct(node)
+        return _construct(yaml12_numbers(node))
 
     def axis_path(self, node: Node, where: str, path: str) -> None:
         if path.count("[*]") > 1:

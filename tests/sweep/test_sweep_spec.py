@@ -121,3 +121,26 @@ def test_bisect_stops_a_bracket_whose_run_was_lost():
         ["a"], 0.0, 1.0, 0.1, lambda batch: {(k, x): (None if 0 < x < 1 else x == 0) for k, x in batch}
     )
     assert not found["a"].complete and found["a"].largest_ok == 0.0 and found["a"].smallest_bad == 1.0
+
+
+def test_yaml_12_numbers_are_numbers_and_a_value_listed_twice_is_refused(tmp_path):
+    """PyYAML (YAML 1.1) reads 2e0 as a string: `scale: true needs numbers` refused it, where the
+    scenario reader takes it as 2.0. And [2, 2.0, 2] counted 3 runs but made 2 point ids."""
+    spec = load_sweep(
+        _file(tmp_path, "axes:\n  - {path: controller.gains.K_c, name: k, scale: true, values: [2e0, 1]}\n")
+    )
+    assert [p.values["k"] for p in points(spec, "rev")] == [2.0, 1]
+    quoted = _file(tmp_path, "axes:\n  - {path: name, name: n, values: ['2e0']}\n")
+    with pytest.raises(SweepError, match="'2e0' is not a simple identifier"):  # quoted: still a string
+        points(load_sweep(quoted), "rev")
+    with pytest.raises(SweepError) as err:
+        load_sweep(
+            _file(
+                tmp_path,
+                "axes:\n  - {path: controller.gains.K_c, name: k, scale: true, values: [2, 2.0, 2]}\n",
+            )
+        )
+    assert [p.split(": ", 1)[0] for p in err.value.problems] == [
+        f"{tmp_path / 's.yaml'}:5"
+    ] * 2  # values[1], [2]
+    assert all("listed before" in p for p in err.value.problems)
