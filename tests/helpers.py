@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -16,6 +17,29 @@ HWBC = [sys.executable, "-m", "hwbc_cli"]
 def hwbc(*args: str, cwd: Path = ROOT, env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
     env = {**os.environ, "COLUMNS": "200", "MPLBACKEND": "Agg", **(env or {})}
     return subprocess.run([*HWBC, *args], cwd=cwd, capture_output=True, text=True, env=env, timeout=900)
+
+
+# A small sweep of com_step (hro only, 2 s after 0.5 s of settling); VALUES: the K_c scales.
+SMALL_SWEEP = """name: small
+scenarios: [scenarios/com_step.yaml]
+variants: [hro]
+set: {duration: 2.0, settle_time: 0.5, references.com.position.time: 0.5}
+axes:
+  - {path: controller.gains.K_c, name: K_c_scale, scale: true, values: VALUES}
+"""
+
+
+def stop_processes(procs: list[subprocess.Popen]) -> None:
+    """SIGTERM to each still running (the last started first), then wait; SIGKILL after 20 s."""
+    for p in reversed(procs):
+        if p.poll() is None:
+            p.send_signal(signal.SIGTERM)
+    for p in reversed(procs):
+        try:
+            p.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
 
 
 def short_scenario(tmp_path: Path, name: str = "short.yaml", **overrides: str) -> Path:

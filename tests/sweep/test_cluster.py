@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from helpers import ROOT
+from helpers import ROOT, stop_processes
 
 from hwbc_cli import api
 from hwbc_cli.sweep.cluster import WorkerMismatch
@@ -70,14 +70,7 @@ def remote(tmp_path_factory):
                                            "127.0.0.1"], **common))  # fmt: skip
         yield address
     finally:
-        for p in reversed(procs):
-            p.send_signal(signal.SIGTERM)
-        for p in reversed(procs):
-            try:
-                p.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
+        stop_processes(procs)
 
 
 def test_the_grid_runs_the_right_points_and_equals_api_run_with_set(tiny, local):

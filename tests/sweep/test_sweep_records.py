@@ -16,18 +16,12 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from helpers import HWBC, ROOT, hwbc
+from helpers import HWBC, ROOT, SMALL_SWEEP, hwbc
 
 from hwbc_cli.sweep.runner import run_sweep
 from hwbc_cli.sweep.spec import load_sweep
 
-SWEEP = """name: small
-scenarios: [scenarios/com_step.yaml]
-variants: [hro]
-set: {duration: 2.0, settle_time: 0.5, references.com.position.time: 0.5}
-axes:
-  - {path: controller.gains.K_c, name: K_c_scale, scale: true, values: VALUES}
-"""
+SWEEP = SMALL_SWEEP
 
 
 def sweep_file(d: Path, values: str) -> Path:

@@ -21,19 +21,13 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from helpers import HWBC, ROOT, hwbc
+from helpers import HWBC, ROOT, SMALL_SWEEP, hwbc, stop_processes
 
 from hwbc_cli.sweep.cluster import connect
 from hwbc_cli.sweep.spec import SweepError, load_sweep, points
 
 BIN = Path(sys.executable).parent
-SMALL = """name: small
-scenarios: [scenarios/com_step.yaml]
-variants: [hro]
-set: {duration: 2.0, settle_time: 0.5, references.com.position.time: 0.5}
-axes:
-  - {path: controller.gains.K_c, name: K_c_scale, scale: true, values: VALUES}
-"""
+SMALL = SMALL_SWEEP
 LOOPBACK = ("127.0.0.1", "::1")
 
 
@@ -147,18 +141,6 @@ def _wait_address(scheduler_file: Path, proc: subprocess.Popen) -> str:
     raise AssertionError("no scheduler address")
 
 
-def _stop(procs: list[subprocess.Popen]) -> None:
-    for p in reversed(procs):
-        if p.poll() is None:
-            p.send_signal(signal.SIGTERM)
-    for p in reversed(procs):
-        try:
-            p.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            p.kill()
-            p.wait()
-
-
 @pytest.fixture
 def external(tmp_path) -> Iterator[tuple[str, list[subprocess.Popen]]]:
     """`dask scheduler` and one `dask worker` on 127.0.0.1 (tcp), as separate processes; stopped after."""
@@ -175,7 +157,7 @@ def external(tmp_path) -> Iterator[tuple[str, list[subprocess.Popen]]]:
                                        "--dashboard-address", "127.0.0.1:0", "--host", "127.0.0.1"], **io))  # fmt: skip
         yield address, procs
     finally:
-        _stop(procs)
+        stop_processes(procs)
 
 
 @pytest.mark.slow
@@ -260,7 +242,7 @@ def test_a_sweep_runs_on_a_tls_cluster_started_as_the_readme_says(tmp_path):
         assert bare.returncode == 2 and "Traceback" not in bare.stderr, bare.stderr
         assert not (tmp_path / "bare").exists()
     finally:
-        _stop(procs)
+        stop_processes(procs)
 
 
 # -- bad input: one line, exit 2, nothing left behind ------------------------------------------------------
@@ -312,7 +294,7 @@ def test_a_scheduler_without_workers_is_refused_and_leaves_nothing(tmp_path, mon
             run_sweep(load_sweep(sweep_file(tmp_path)), out, scheduler=address, report=False)
         assert not (tmp_path / "new").exists()
     finally:
-        _stop([sched])
+        stop_processes([sched])
 
 
 @pytest.mark.parametrize(
