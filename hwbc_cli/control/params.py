@@ -79,10 +79,20 @@ class ControllerParams:
     # λ = 0.1 gives 0.18 → 0.73 mm rms hand error and breaks Fig. 3's orientation claim, peak ratio
     # 0.11 → 0.70; λ = 0.01 gives 0.24 mm, ratio 0.19).
     posture_damping_reg: float = 0.01
+    # The damping floor of the arms' joint directions inside the interaction task, in units of
+    # D_pose (docs/DESIGN.md §6, issue 37): the hand task's damping matrix D_i gets, along each
+    # singular direction u_k of the hand's joint Jacobian J_θ,i (σ_k), what lifts the joint-space
+    # damping σ_k² u_kᵀ D_i u_k to at least δ = arm_damping_floor · D_pose, and nothing where Table II
+    # already gives that. The rule (fixed before any claim was looked at): 1, the joint damping
+    # Table II gives the posture task, which the exact projectors remove from the arms' weak
+    # directions. 0 is Table II's D_i.
+    arm_damping_floor: float = 1.0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.posture_damping_reg) and self.posture_damping_reg >= 0.0):
             raise ValueError(f"posture_damping_reg must be finite and >= 0, got {self.posture_damping_reg!r}")
+        if not (math.isfinite(self.arm_damping_floor) and self.arm_damping_floor >= 0.0):
+            raise ValueError(f"arm_damping_floor must be finite and >= 0, got {self.arm_damping_floor!r}")
 
 
 def com_damping(params: ControllerParams, mass: float) -> tuple[float, float, float]:
