@@ -106,6 +106,19 @@ def posture_torque(theta, theta_dot, theta_d, K: float, D: float) -> np.ndarray:
     return kernels.posture_torque(theta, theta_dot, theta_d, K, D)  # type: ignore[no-any-return]
 
 
+def arm_damping_floor(
+    J_theta: np.ndarray, D_i: np.ndarray, floor: float, sigma_guard: float = 0.01
+) -> np.ndarray:
+    """ΔD_i of the interaction task's arm damping floor (docs/DESIGN.md §6) from the SVD of the hand's
+    joint Jacobian J_θ = U Σ Vᵀ (6 × n): ΔD = U diag(e) Uᵀ, e_k = max(0, δ / max(σ_k, σ_g)² − u_kᵀ D_i u_k);
+    D_i (6 × 6) the hand's Table II damping diag(D, R B Rᵀ)."""
+    U, sig, _ = np.linalg.svd(J_theta, full_matrices=True)
+    sig = np.concatenate([sig, np.zeros(6 - len(sig))])
+    d = np.einsum("ak,ab,bk->k", U, D_i, U)
+    e = np.maximum(0.0, floor / np.maximum(sig, sigma_guard) ** 2 - d)
+    return (U * e) @ U.T
+
+
 # -- wrench QP ---------------------------------------------------------------------------------------
 
 TORO_CONTACTS = dict(mu=0.4, f_min=50.0, x_min=-0.07, x_max=0.13, y_min=-0.045, y_max=0.045)

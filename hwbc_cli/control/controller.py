@@ -158,7 +158,7 @@ class Controller:
         verdict = kernels.tick_kernel(
             pv.J, pv.placements(self.data), pv.frame_ids, self.robot.frame_support, J_com, pv.com, q, v,
             ref.x_c, ref.R_c, self._hand_p, self._hand_R, ref.theta,
-            tk.hand_gains, tk.com_gains, tk.pose_gains[0], tk.pose_gains[1],
+            tk.hand_gains, tk.com_gains, tk.pose_gains[0], tk.pose_gains[1], tk.arm_floor,
             self._mode, self._no_M if M is None else M, pv.parent, len(self.contacts), self.params.posture_damping_reg,
             self.g_u, tq.D, tq.z_d, tq.lo_off, tq.hi_off,
             off, buf, self._cols, self._G, self._r_sum, tq.A, tq.lb, tq.ub, tq.act, tq.z,

@@ -277,6 +277,57 @@ def cartesian_wrench(p, R, twist, p_d, R_d, gains, out):
         out[3 + i] = R[i, 0] * m[0] + R[i, 1] * m[1] + R[i, 2] * m[2]
 
 
+# σ_g² of the arm damping floor (docs/DESIGN.md §6): a singular value of the hand's joint Jacobian
+# below σ_g = 0.01 counts as σ_g, so the floor's task-space damping δ / σ² stays finite (≤ 1e4 δ) at an
+# exact singularity; only a guard of the division, the paper's paths stay above σ = 0.04.
+ARM_SIGMA2_GUARD = 1e-4
+
+
+@kernel
+def arm_damping_floor(J_h, R, twist, gains, floor, out):
+    """out += ΔD ẋ, the interaction task's damping floor of one hand (docs/DESIGN.md §6): J_h (6, nv)
+    the hand's LWA Jacobian in pinocchio coordinates (its joint columns from 6 on: J_θ), R its
+    rotation, twist ẋ = J_h v, gains (4, 3) the compliance rows K, D, L, B (D in W axes, B in the
+    hand's axes), floor δ [N·m·s/rad]. With J_θ J_θᵀ = Σ σ_k² u_k u_kᵀ and d_k = u_kᵀ D_i u_k
+    (D_i = diag(D, R B Rᵀ)): ΔD = Σ e_k u_k u_kᵀ, e_k = max(0, δ / max(σ_k², σ_g²) − d_k), so the
+    joint damping σ_k² (d_k + e_k) the hand task gives direction v_k is at least δ. floor = 0: nothing."""
+    if floor == 0.0:
+        return
+    nv = J_h.shape[1]
+    S = np.zeros((6, 6))
+    for a in range(6):
+        Ja = J_h[a]
+        for b in range(a, 6):
+            Jb = J_h[b]
+            t = 0.0
+            for j in range(6, nv):
+                t += Ja[j] * Jb[j]
+            S[a, b] = t
+            S[b, a] = t
+    w, U = np.linalg.eigh(S)
+    Dx = np.zeros((6, 6))  # D_i = diag(D, R B Rᵀ)
+    for a in range(3):
+        Dx[a, a] = gains[1, a]
+        for b in range(3):
+            Dx[3 + a, 3 + b] = (
+                R[a, 0] * gains[3, 0] * R[b, 0]
+                + R[a, 1] * gains[3, 1] * R[b, 1]
+                + (R[a, 2] * gains[3, 2] * R[b, 2])
+            )
+    for k in range(6):
+        d = 0.0
+        c = 0.0
+        for a in range(6):
+            ua = U[a, k]
+            c += ua * twist[a]
+            for b in range(6):
+                d += ua * Dx[a, b] * U[b, k]
+        e = floor / max(w[k], ARM_SIGMA2_GUARD) - d
+        if e > 0.0:
+            for a in range(6):
+                out[a] += e * c * U[a, k]
+
+
 @kernel
 def _cholesky_steps(W, j0, j1):
     """Steps j0 … j1−1 of the right-looking Cholesky factorization S = Uᵀ U, in place on the rows of
@@ -726,14 +777,15 @@ TICK_OK, TICK_SINGULAR, TICK_NONFINITE, TICK_SOLVED = 0, 1, 2, 3  # tick_kernel'
 def tick_kernel(
     J_joint, oMf, fids, support, J_com, com, q, v,
     ref_x, ref_R, hand_p, hand_R, theta_d,
-    hand_gains, com_gains, K_pose, D_pose,
+    hand_gains, com_gains, K_pose, D_pose, arm_floor,
     mode, M, parent, n_c, lam,
     g_u, D, z_d, lo_off, hi_off,
     off, buf, cols, G, r_sum, A, lb, ub, act, z,
 ):  # fmt: skip
     """The tick from pinocchio's passes to the rows of the wrench QP, in one call (the ~20 kernel
     calls and their Python glue cost more than their arithmetic): com_coordinates, the task wrenches
-    (cartesian_wrench per interaction frame and for the CoM, posture_torque_parts), the hierarchy's
+    (cartesian_wrench and arm_damping_floor (δ = arm_floor) per interaction frame, cartesian_wrench
+    for the CoM, posture_torque_parts), the hierarchy's
     columns (hierarchy_columns; HRO: null_space_torque and the unprojected columns), G (wrench_map),
     Σ r_k and the QP's rows (qp_rows). The same kernels in the same order as the separate calls.
 
@@ -774,6 +826,14 @@ def tick_kernel(
             H[f, :3, 3], H[f, :3, :3], tw[6 * f : 6 * f + 6], hand_p[i], hand_R[i], hand_gains,
             F_int[6 * i : 6 * i + 6],
         )  # fmt: skip
+        arm_damping_floor(
+            J[6 * f : 6 * f + 6],
+            H[f, :3, :3],
+            tw[6 * f : 6 * f + 6],
+            hand_gains,
+            arm_floor,
+            F_int[6 * i : 6 * i + 6],
+        )
     cartesian_wrench(x_c, R_c, xi[:6], ref_x, ref_R, com_gains, F_c)
     s_, d_ = posture_torque_parts(q[7:], v[6:], theta_d, K_pose, D_pose)
     stiff[:] = s_
@@ -840,7 +900,7 @@ def _write_solution(z, z_d, D, G, r_sum, off, buf):
 
 
 # The kernels the Python side calls (the others are compiled into them).
-ENTRY_POINTS = (tick_layout, tick_kernel, tick_finish, active_set_from_duals, com_coordinates, cartesian_wrench, posture_torque_parts,
+ENTRY_POINTS = (tick_layout, tick_kernel, tick_finish, active_set_from_duals, com_coordinates, cartesian_wrench, arm_damping_floor, posture_torque_parts,
                 hierarchy_columns, null_space_torque, wrench_map, scale_rows, qp_rows, feasible, qp_result)  # fmt: skip
 
 

@@ -64,21 +64,15 @@ class ControllerParams:
     soft_weight_base: float = 1e4  # weights are base, base*100, base*1e4 in soft_order
     # Regularization λ of the projector that the posture *damping* D_pose θ̇ goes through (the
     # stiffness K_pose (θ − θ^d) and every other level keep the paper's exact projectors, eq. 3 and
-    # 21). 0 is the paper's exact projection of the whole τ_pose. λ > 0: in J_aug M̃⁻¹ J_augᵀ
-    # (HRO: J_θ J_θᵀ) the diagonal entries of the interaction task's rows are multiplied by 1 + λ;
-    # the projection stays exact with respect to the balancing and CoM rows (hierarchy.task_columns).
-    # Why: each 6-joint arm has one weak direction (σ_min of the 6×6 arm Jacobian 0.15 at the stance,
-    # ~0.05 on the hand_trajectory path). The hand task's stiffness and damping along it scale with
-    # σ_min² (~0.02-0.06 N·m·s/rad), and the exact projector removes the posture's damping from it
-    # because it lies in the hand task's range. On a frictionless plant that direction resonates with
-    # the 0.6 Hz hand motion, Int-over-CoM and HRO pass the arm's reactions to the CoM and a sole
-    # lifts (hand_trajectory, joint_damping 0: falls at 8.5 s and 10.0 s). With λ = 0.01 every
-    # variant stands; at rest (θ̇ = 0) the torque is the paper's. The cost grows with λ: in the
-    # well-conditioned interaction directions about λ/(1+λ) of the posture damping remains, so the arm
-    # motion that holds the hands while the torso moves is damped too (com_step, Int-over-CoM:
-    # λ = 0.1 gives 0.18 → 0.73 mm rms hand error and breaks Fig. 3's orientation claim, peak ratio
-    # 0.11 → 0.70; λ = 0.01 gives 0.24 mm, ratio 0.19).
-    posture_damping_reg: float = 0.01
+    # 21). 0 (the default) is the paper's exact projection of the whole τ_pose. λ > 0: in
+    # J_aug M̃⁻¹ J_augᵀ (HRO: J_θ J_θᵀ) the diagonal entries of the interaction task's rows are
+    # multiplied by 1 + λ; the projection stays exact with respect to the balancing and CoM rows
+    # (hierarchy.task_columns), not with respect to the interaction task. It was the default (0.01)
+    # until issue 37: it kept frictionless hand_trajectory standing by letting posture damping into
+    # the arms' weak directions, and leaked posture damping into the interaction task everywhere
+    # (com_step, Int-over-CoM: hand orientation peak 1.37 mrad at λ = 0, 6.29 mrad at 0.01; README,
+    # deviation 2). arm_damping_floor below damps those directions inside the interaction task.
+    posture_damping_reg: float = 0.0
     # The damping floor of the arms' joint directions inside the interaction task, in units of
     # D_pose (docs/DESIGN.md §6, issue 37): the hand task's damping matrix D_i gets, along each
     # singular direction u_k of the hand's joint Jacobian J_θ,i (σ_k), what lifts the joint-space

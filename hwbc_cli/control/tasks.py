@@ -48,6 +48,8 @@ class Tasks:
         self.hand_gains = gain_rows(g.K_hand, g.D_hand, g.L_hand, g.B_hand)
         self.com_gains = gain_rows(g.K_c, com_damping(params, mass), g.L_c, g.B_c)
         self.pose_gains = (float(g.K_pose), float(g.D_pose))
+        # δ of the interaction task's arm damping floor (docs/DESIGN.md §6): arm_damping_floor · D_pose
+        self.arm_floor = float(params.arm_damping_floor) * float(g.D_pose)
         self.n_bal, self.hands = n_bal, hands
 
     def wrenches(
@@ -62,6 +64,10 @@ class Tasks:
             kernels.cartesian_wrench(
                 H[k, :3, 3], H[k, :3, :3], tw[6 * k : 6 * k + 6], p_d, R_d, self.hand_gains,
                 F_int[6 * i : 6 * i + 6],
+            )  # fmt: skip
+            kernels.arm_damping_floor(
+                d.J_stack[6 * k : 6 * k + 6], H[k, :3, :3], tw[6 * k : 6 * k + 6], self.hand_gains,
+                self.arm_floor, F_int[6 * i : 6 * i + 6],
             )  # fmt: skip
         F_c = np.empty(6)
         kernels.cartesian_wrench(d.x_c, d.R_c, d.xi[:6], ref.x_c, ref.R_c, self.com_gains, F_c)

@@ -60,7 +60,8 @@ has a physical range, given here and in `LIMITS` (why each bound: below)::
       friction: pyramid             # params.FRICTION_MODELS
       soft_order: [pose, int, com]  # a permutation of params.SOFT_TASKS
       soft_weight_base: 1.0e4       # 1e-6 .. 1e6 (the weights are base, base·1e2, base·1e4)
-      posture_damping_reg: 0.1      # 0 .. 10; 0 = the paper's exact projection of the posture damping
+      posture_damping_reg: 0.1      # 0 .. 10; 0 (default) = the paper's exact projection of the posture damping
+      arm_damping_floor: 1          # 0 .. 100, in units of D_pose; 0 = Table II's hand damping (DESIGN.md §6)
       gains: {K_c: [1500, 1500, 3000], K_pose: 10}  # fields of params.Gains, 3-lists or scalars as there;
                                                     # stiffness 0 < x <= 1e6, damping (D_*, B_*) 0 .. 1e6
       contact: {f_min: 50, mu: 0.4, Q_diag: [6 numbers]}  # on every contact (default: the robot's per
@@ -305,6 +306,9 @@ LIMITS: dict[str, Limits] = {
         MIN_WEIGHT, MAX_GAIN, why="the soft weights are base, base·1e2, base·1e4; " + _WEIGHT
     ),
     "controller.posture_damping_reg": Limits(0.0, 10.0, why="0 is the paper's exact projection"),
+    "controller.arm_damping_floor": Limits(
+        0.0, 100.0, why="in units of D_pose: 0 is Table II's hand damping, 100 x D_pose overdamps every arm"
+    ),
     "stiffness": Limits(0.0, MAX_GAIN, strict=True, unit="N/m or N·m/rad", why=_GAIN),
     "damping": Limits(0.0, MAX_GAIN, unit="N·s/m or N·m·s/rad", why=_GAIN),
     "controller.contact.f_min": Limits(
@@ -1176,7 +1180,15 @@ class _Reader(NodeReader):
         defaults = for_robot(spec) if spec is not None else ControllerParams()
         if node is None:
             return defaults
-        keys = (*_CHOICES, "soft_order", "soft_weight_base", "posture_damping_reg", "gains", "contact")
+        keys = (
+            *_CHOICES,
+            "soft_order",
+            "soft_weight_base",
+            "posture_damping_reg",
+            "arm_damping_floor",
+            "gains",
+            "contact",
+        )
         noted = len(self.problems)
         entries = self.mapping(node, "controller", keys)
         changes: dict[str, Any] = {}
@@ -1205,4 +1217,4 @@ class _Reader(NodeReader):
             return self.overrides(v, p, defaults.gains, damping)
         if key == "contact":
             return self.overrides(v, p, defaults.contact, lambda f: LIMITS[join(p, f)])
-        return self.num(v, p, p)  # soft_weight_base, posture_damping_reg
+        return self.num(v, p, p)  # soft_weight_base, posture_damping_reg, arm_damping_floor

@@ -2,7 +2,8 @@
 
 The reference below shares no code with the controller's tick: explicit T and np.linalg.inv(T),
 M̃ = T⁻ᵀ M T⁻¹ and M̃⁻¹ = inv(M̃), explicit projector matrices N_i (eq. 3) and N_null (eq. 21)
-and their regularized forms for the posture damping (tests/reference.py), the task compliances written from DESIGN.md §6, and G = J_balᵀ diag(R_f, R_f). Its wrench problem
+and their regularized forms for the posture damping (tests/reference.py), the task compliances written from DESIGN.md §6
+(the hands' with the arm damping floor from an SVD of the hand's joint Jacobian), and G = J_balᵀ diag(R_f, R_f). Its wrench problem
 is then solved by `wrench_qp.solve`, the staged solver that tests/test_wrench_qp.py checks on its
 own (constraints, analytic solution, agreement of three backends), cold and from scratch; the
 tick uses the fixed, in-place, warm-started hard stage instead.
@@ -14,7 +15,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from conftest import N_RANDOM_STATES, random_state, rel_err
-from reference import regularized_null_projector_joint, regularized_projector, solve
+from reference import arm_damping_floor, regularized_null_projector_joint, regularized_projector, solve
 
 from hwbc_cli.control.controller import Controller, Reference
 from hwbc_cli.control.params import QP_BACKENDS, ControllerParams, com_damping
@@ -75,6 +76,13 @@ def reference_inputs(robot, q, v, ref, variant, params):
     hands, feet = list(robot.hands), list(robot.contacts.names)
     hand_gains = (gn.K_hand, gn.D_hand, gn.L_hand, gn.B_hand)
     F_int = np.concatenate([compliance(*pose[h], J[h] @ v, *ref.hands[h], *hand_gains) for h in hands])
+    # the interaction task's arm damping floor (docs/DESIGN.md §6): D_i' = D_i + ΔD_i on the hand twist
+    floor = params.arm_damping_floor * gn.D_pose
+    for i, h in enumerate(hands):
+        R_h = pose[h][1]
+        D_i = np.zeros((6, 6))
+        D_i[:3, :3], D_i[3:, 3:] = np.diag(gn.D_hand), R_h @ np.diag(gn.B_hand) @ R_h.T
+        F_int[6 * i : 6 * i + 6] += arm_damping_floor(J[h][:, 6:], D_i, floor) @ (J[h] @ v)
     D_c = com_damping(params, robot.mass)
     F_c = compliance(x_c, R_b, xi[:6], ref.x_c, ref.R_c, gn.K_c, D_c, gn.L_c, gn.B_c)
     tau_K = gn.K_pose * (q[7:] - ref.theta)  # exact projectors

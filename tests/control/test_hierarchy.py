@@ -108,7 +108,7 @@ def test_unknown_variant_lists_the_valid_ones():
 
 # -- the posture damping's regularized projector (ControllerParams.posture_damping_reg) -------------
 
-LAM = ControllerParams().posture_damping_reg
+LAM = 0.01  # the option's old default (issue 37 made 0 the default)
 
 
 def _damping_only(F, tau_damp):
@@ -218,12 +218,12 @@ def test_tick_without_regularization_is_the_papers_exact_projection(robot, name)
         assert rel_err(tau_after, slow) < 1e-10
     _, _, tau_default, _, _ = _tick_columns(robot, name, LAM, q, v)
     _, _, tau_paper, _, _ = _tick_columns(robot, name, 0.0, q, v)
-    assert rel_err(tau_default, tau_paper) > 1e-6  # moving: the default's damping differs
+    assert rel_err(tau_default, tau_paper) > 1e-6  # moving: the regularized damping differs
 
 
 @pytest.mark.parametrize("name", list(REGISTRY))
 def test_tick_at_rest_is_unchanged_by_the_regularization(robot, name):
-    """θ̇ = 0 (the whole state at rest): the default controller's τ is the paper's (λ = 0)."""
+    """θ̇ = 0 (the whole state at rest): the regularized controller's τ (λ = 0.01) is the exact one's (λ = 0)."""
     rng = np.random.default_rng(4)
     q = robot.q_stand.copy()
     q[7:] += rng.uniform(-0.05, 0.05, robot.n)

@@ -63,3 +63,61 @@ def test_translational_part_and_damping_signs():
     np.testing.assert_allclose(F[3:], R @ (B * (R.T @ twist[3:])), atol=1e-12)  # no error: damping only
     tau = posture_torque(np.array([0.2]), np.array([0.5]), np.array([0.1]), 10.0, 1.0)
     np.testing.assert_allclose(tau, [1.5])
+
+
+# -- the interaction task's arm damping floor (docs/DESIGN.md §6, issue 37) -------------------------
+
+
+def _floor_matrix(J_h, R, gains, floor):
+    """ΔD of kernels.arm_damping_floor as a matrix: the kernel is linear in the twist."""
+    from hwbc_cli.control import kernels
+
+    out = np.zeros((6, 6))
+    for a in range(6):
+        kernels.arm_damping_floor(J_h, R, np.eye(6)[a], gains, floor, out[:, a])
+    return out
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_arm_damping_floor_lifts_every_joint_direction_to_the_floor_and_no_more(robot, seed):
+    """For each hand, with J_θ = U Σ Vᵀ (the hand's joint columns) and D_i Table II's damping:
+    ΔD ⪰ 0; the joint damping σ_k² u_kᵀ (D_i + ΔD) u_k along each v_k is max(σ_k² u_kᵀ D_i u_k, δ);
+    where Table II already gives δ, ΔD leaves D_i alone (ΔD u_k = 0); δ = 0 adds nothing."""
+    from conftest import random_state
+
+    from hwbc_cli.control import dynamics
+    from hwbc_cli.control.params import ControllerParams
+    from hwbc_cli.control.tasks import Tasks
+
+    q, v = robot.state_map.to_pin(*random_state(robot, seed))
+    if seed == 0:
+        q = robot.q_stand.copy()
+    d = dynamics.compute(robot, robot.model.createData(), q, v)
+    params = ControllerParams()
+    tasks = Tasks(params, robot.mass, len(robot.contacts), robot.hands)
+    delta = tasks.arm_floor
+    assert delta == params.gains.D_pose  # the rule: a = 1
+    g = params.gains
+    lifted = 0
+    for i, _ in enumerate(robot.hands):
+        k = len(robot.contacts) + i
+        J_h, R = d.J_stack[6 * k : 6 * k + 6], d.H[k, :3, :3]
+        D_i = np.zeros((6, 6))
+        D_i[:3, :3], D_i[3:, 3:] = np.diag(g.D_hand), R @ np.diag(g.B_hand) @ R.T
+        dD = _floor_matrix(J_h, R, tasks.hand_gains, delta)
+        assert np.abs(dD - dD.T).max() <= 1e-12 * np.abs(dD).max(initial=1.0)
+        assert np.linalg.eigvalsh(dD).min() >= -1e-9 * np.abs(dD).max(initial=1.0)
+        U, sig, _ = np.linalg.svd(J_h[:, 6:])
+        assert sig.min() >= 0.01  # above the division guard σ_g at these states
+        for kk in range(6):
+            u, s2 = U[:, kk], sig[kk] ** 2
+            table = s2 * u @ D_i @ u
+            got = s2 * u @ (D_i + dD) @ u
+            assert got == pytest.approx(max(table, delta), rel=1e-9)
+            if table >= delta:
+                assert np.linalg.norm(dD @ u) <= 1e-9 * delta / s2
+            else:
+                lifted += 1
+        assert not _floor_matrix(J_h, R, tasks.hand_gains, 0.0).any()
+    if seed == 0:  # at the stance each arm has directions below the floor: it acts
+        assert lifted >= 2

@@ -60,6 +60,7 @@ loads:
 controller:
   soft_weight_base: 1.0e4  # @controller.soft_weight_base
   posture_damping_reg: 0.01  # @controller.posture_damping_reg
+  arm_damping_floor: 1  # @controller.arm_damping_floor
   gains:
     K_c: [1500, 1500, 3000]  # @controller.gains.K_c
     D_c: [171, 102, 0]  # @controller.gains.D_c
@@ -149,6 +150,8 @@ FIELDS = [
      "1e-06 <= soft_weight_base <= 1e+06", ["1e308", "1e7"], ["0", "-1", "1e-7"]),
     ("controller.posture_damping_reg", "{}", "controller.posture_damping_reg",
      "0 <= posture_damping_reg <= 10", ["1e308", "1e6", "11"], ["-1"]),
+    ("controller.arm_damping_floor", "{}", "controller.arm_damping_floor",
+     "0 <= arm_damping_floor <= 100", ["1e308", "1e6", "101"], ["-1"]),
     ("controller.gains.K_c", "[{}, 1500, 3000]", "controller.gains.K_c[0]",
      "0 < K_c <= 1e+06 N/m or N·m/rad", ["1e308", "1e7"], ["0", "-1"]),
     ("controller.gains.D_c", "[171, {}, 0]", "controller.gains.D_c[1]",
@@ -279,7 +282,8 @@ BOUNDARIES = [
     ("references.com.orientation.ramp_up", "3600"), ("references.hand_r.position.amplitude", "2"),
     ("references.hand_r.orientation.angle_deg", "-180"), ("loads[0].mass", "200"),
     ("controller.soft_weight_base", "1.0e-6"), ("controller.soft_weight_base", "1.0e6"),
-    ("controller.posture_damping_reg", "10"), ("controller.gains.K_c", "[1.0e6, 1.0e6, 1.0e6]"),
+    ("controller.posture_damping_reg", "10"), ("controller.arm_damping_floor", "100"), ("controller.arm_damping_floor", "0"),
+    ("controller.gains.K_c", "[1.0e6, 1.0e6, 1.0e6]"),
     ("controller.contact.f_min", "1962"), ("controller.contact.mu", "10"),
     ("controller.contact.Q_diag", "[1.0e-6, 1.0e-6, 1.0e-6, 1.0e6, 1.0e6, 1.0e6]"),
     ("plant.joint_damping", "1000"), ("plant.joint_friction", "1000"), ("plant.joint_armature", "100"),
