@@ -283,45 +283,116 @@ def cartesian_wrench(p, R, twist, p_d, R_d, gains, out):
 ARM_SIGMA2_GUARD = 1e-4
 
 
+# Jacobi rotations stop below this relative size of an off-diagonal entry, |a_pq| ≤ JACOBI_TOL ·
+# sqrt(|a_pp a_qq|) (Demmel-Veselić: small eigenvalues and their vectors to relative accuracy), and a
+# decomposition takes at most JACOBI_SWEEPS sweeps (cold from I: 6-8; warm from the last tick: 1-2).
+JACOBI_TOL, JACOBI_SWEEPS = 1e-13, 50
+
+
 @kernel
-def arm_damping_floor(J_h, R, twist, gains, floor, out):
+def _orthonormalize6(U):
+    """Modified Gram-Schmidt on the columns of U (6, 6), in place: without it a warm start that is
+    rotated every tick drifts from orthonormal (measured: 2.5e-11 after 60 000 decompositions)."""
+    for k in range(6):
+        for m in range(k):
+            t = 0.0
+            for a in range(6):
+                t += U[a, m] * U[a, k]
+            for a in range(6):
+                U[a, k] -= t * U[a, m]
+        t = 0.0
+        for a in range(6):
+            t += U[a, k] * U[a, k]
+        t = 1.0 / math.sqrt(t)
+        for a in range(6):
+            U[a, k] *= t
+
+
+@kernel
+def gram_eigen6(J, cols, U, w):
+    """The eigendecomposition J_c J_cᵀ = U diag(w) Uᵀ of the Gram matrix of J's columns cols (J: 6
+    rows) by cyclic Jacobi rotations, warm-started from U (in: a guess of the eigenvectors, e.g. the
+    last tick's or I, re-orthonormalized first; out: the eigenvectors as columns). It rotates
+    A = (Uᵀ J_c)(Uᵀ J_c)ᵀ to diagonal; a hand's J_θ J_θᵀ changes little from one tick to the next, so
+    from the last tick's U one or two sweeps finish it, a fraction of a LAPACK call's cost (numba's
+    eigh: ~6 µs here, most of it copies and workspace queries). w (6,) gets the eigenvalues (unordered)."""
+    _orthonormalize6(U)
+    nc = cols.shape[0]
+    B = np.empty((6, nc))  # Uᵀ J_c
+    for k in range(6):
+        for c in range(nc):
+            j = cols[c]
+            t = 0.0
+            for a in range(6):
+                t += U[a, k] * J[a, j]
+            B[k, c] = t
+    A = np.empty((6, 6))
+    for k in range(6):
+        for m in range(k, 6):
+            t = 0.0
+            for c in range(nc):
+                t += B[k, c] * B[m, c]
+            A[k, m] = t
+            A[m, k] = t
+    tol2 = JACOBI_TOL * JACOBI_TOL
+    for _ in range(JACOBI_SWEEPS):
+        rotated = False
+        for p in range(5):
+            for q in range(p + 1, 6):
+                apq = A[p, q]
+                if apq * apq <= tol2 * abs(A[p, p] * A[q, q]):
+                    continue
+                rotated = True
+                theta = (A[q, q] - A[p, p]) / (2.0 * apq)
+                t = 1.0 / (abs(theta) + math.sqrt(theta * theta + 1.0))
+                if theta < 0.0:
+                    t = -t
+                c = 1.0 / math.sqrt(t * t + 1.0)
+                sn = t * c
+                A[p, p] -= t * apq  # A ← Gᵀ A G (Rutishauser's form, A kept symmetric), U ← U G
+                A[q, q] += t * apq
+                A[p, q] = 0.0
+                A[q, p] = 0.0
+                for k in range(6):
+                    if k != p and k != q:
+                        akp, akq = A[k, p], A[k, q]
+                        A[k, p] = c * akp - sn * akq
+                        A[p, k] = A[k, p]
+                        A[k, q] = sn * akp + c * akq
+                        A[q, k] = A[k, q]
+                for k in range(6):
+                    ukp, ukq = U[k, p], U[k, q]
+                    U[k, p] = c * ukp - sn * ukq
+                    U[k, q] = sn * ukp + c * ukq
+        if not rotated:
+            break
+    for k in range(6):
+        w[k] = A[k, k]
+
+
+@kernel
+def arm_damping_floor(J_h, cols, R, twist, gains, floor, U, out):
     """out += ΔD ẋ, the interaction task's damping floor of one hand (docs/DESIGN.md §6): J_h (6, nv)
-    the hand's LWA Jacobian in pinocchio coordinates (its joint columns from 6 on: J_θ), R its
-    rotation, twist ẋ = J_h v, gains (4, 3) the compliance rows K, D, L, B (D in W axes, B in the
-    hand's axes), floor δ [N·m·s/rad]. With J_θ J_θᵀ = Σ σ_k² u_k u_kᵀ and d_k = u_kᵀ D_i u_k
-    (D_i = diag(D, R B Rᵀ)): ΔD = Σ e_k u_k u_kᵀ, e_k = max(0, δ / max(σ_k², σ_g²) − d_k), so the
-    joint damping σ_k² (d_k + e_k) the hand task gives direction v_k is at least δ. floor = 0: nothing."""
+    the hand's LWA Jacobian in pinocchio coordinates, cols its joint columns J_θ (≥ 6: the joints
+    that carry the hand; any superset, the other columns are zero), R its rotation, twist ẋ = J_h v,
+    gains (4, 3) the compliance rows K, D, L, B (D in W axes, B in the hand's axes), floor δ
+    [N·m·s/rad]. With J_θ J_θᵀ = Σ σ_k² u_k u_kᵀ and d_k = u_kᵀ D_i u_k (D_i = diag(D, R B Rᵀ)):
+    ΔD = Σ e_k u_k u_kᵀ, e_k = max(0, δ / max(σ_k², σ_g²) − d_k), so the joint damping
+    σ_k² (d_k + e_k) the hand task gives direction v_k is at least δ. U (6, 6): the warm start of the
+    eigenvectors u_k (gram_eigen6), updated in place. floor = 0: nothing."""
     if floor == 0.0:
         return
-    nv = J_h.shape[1]
-    S = np.zeros((6, 6))
-    for a in range(6):
-        Ja = J_h[a]
-        for b in range(a, 6):
-            Jb = J_h[b]
-            t = 0.0
-            for j in range(6, nv):
-                t += Ja[j] * Jb[j]
-            S[a, b] = t
-            S[b, a] = t
-    w, U = np.linalg.eigh(S)
-    Dx = np.zeros((6, 6))  # D_i = diag(D, R B Rᵀ)
-    for a in range(3):
-        Dx[a, a] = gains[1, a]
-        for b in range(3):
-            Dx[3 + a, 3 + b] = (
-                R[a, 0] * gains[3, 0] * R[b, 0]
-                + R[a, 1] * gains[3, 1] * R[b, 1]
-                + (R[a, 2] * gains[3, 2] * R[b, 2])
-            )
+    w = np.empty(6)
+    gram_eigen6(J_h, cols, U, w)
     for k in range(6):
-        d = 0.0
-        c = 0.0
-        for a in range(6):
-            ua = U[a, k]
-            c += ua * twist[a]
-            for b in range(6):
-                d += ua * Dx[a, b] * U[b, k]
+        d = 0.0  # d_k = u_tᵀ D u_t + u_rᵀ R B Rᵀ u_r
+        c = 0.0  # u_kᵀ ẋ
+        for a in range(3):
+            d += gains[1, a] * U[a, k] * U[a, k]
+            c += U[a, k] * twist[a] + U[3 + a, k] * twist[3 + a]
+        for b in range(3):
+            r = R[0, b] * U[3, k] + R[1, b] * U[4, k] + R[2, b] * U[5, k]  # (Rᵀ u_r)_b
+            d += gains[3, b] * r * r
         e = floor / max(w[k], ARM_SIGMA2_GUARD) - d
         if e > 0.0:
             for a in range(6):
@@ -777,15 +848,16 @@ TICK_OK, TICK_SINGULAR, TICK_NONFINITE, TICK_SOLVED = 0, 1, 2, 3  # tick_kernel'
 def tick_kernel(
     J_joint, oMf, fids, support, J_com, com, q, v,
     ref_x, ref_R, hand_p, hand_R, theta_d,
-    hand_gains, com_gains, K_pose, D_pose, arm_floor,
+    hand_gains, com_gains, K_pose, D_pose, arm_floor, arm_U,
     mode, M, parent, n_c, lam,
     g_u, D, z_d, lo_off, hi_off,
     off, buf, cols, G, r_sum, A, lb, ub, act, z,
 ):  # fmt: skip
     """The tick from pinocchio's passes to the rows of the wrench QP, in one call (the ~20 kernel
     calls and their Python glue cost more than their arithmetic): com_coordinates, the task wrenches
-    (cartesian_wrench and arm_damping_floor (δ = arm_floor) per interaction frame, cartesian_wrench
-    for the CoM, posture_torque_parts), the hierarchy's
+    (cartesian_wrench and arm_damping_floor (δ = arm_floor; arm_U (h, 6, 6) its eigenvectors, kept
+    across ticks as the warm start) per interaction frame, cartesian_wrench for the CoM,
+    posture_torque_parts), the hierarchy's
     columns (hierarchy_columns; HRO: null_space_torque and the unprojected columns), G (wrench_map),
     Σ r_k and the QP's rows (qp_rows). The same kernels in the same order as the separate calls.
 
@@ -817,6 +889,7 @@ def tick_kernel(
     stiff = buf[off[11] : off[12]]
     damp = buf[off[12] : off[13]]
     tau_after = buf[off[13] : off[14]]
+    arm_cols = np.empty(nv, dtype=np.int64)
     _com_coordinates_into(
         J_joint, oMf, fids, support, J_com, com, q, v, H, J, x_c, R_c, T6, T_inv6, J_t, tw, xi
     )
@@ -826,14 +899,15 @@ def tick_kernel(
             H[f, :3, 3], H[f, :3, :3], tw[6 * f : 6 * f + 6], hand_p[i], hand_R[i], hand_gains,
             F_int[6 * i : 6 * i + 6],
         )  # fmt: skip
+        nc = 0  # the hand's joint columns
+        for c in range(6, nv):
+            if support[f, c]:
+                arm_cols[nc] = c
+                nc += 1
         arm_damping_floor(
-            J[6 * f : 6 * f + 6],
-            H[f, :3, :3],
-            tw[6 * f : 6 * f + 6],
-            hand_gains,
-            arm_floor,
-            F_int[6 * i : 6 * i + 6],
-        )
+            J[6 * f : 6 * f + 6], arm_cols[:nc], H[f, :3, :3], tw[6 * f : 6 * f + 6], hand_gains, arm_floor,
+            arm_U[i], F_int[6 * i : 6 * i + 6],
+        )  # fmt: skip
     cartesian_wrench(x_c, R_c, xi[:6], ref_x, ref_R, com_gains, F_c)
     s_, d_ = posture_torque_parts(q[7:], v[6:], theta_d, K_pose, D_pose)
     stiff[:] = s_

@@ -11,6 +11,8 @@ tick uses the fixed, in-place, warm-started hard stage instead.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -172,8 +174,25 @@ def test_fast_tick_equals_the_straightforward_formulas(robot, controllers, varia
     if near:
         assert res.qp_status == "optimal"
     assert res.qp_status == sol.status
-    assert rel_err(res.F_bal, sol.F_bal) < OUTPUT_REL
-    assert rel_err(res.tau, sol.tau + tau_after) < OUTPUT_REL
+    tol = OUTPUT_REL
+    if sol.status == "relaxed":  # the staged solver's relaxed stages can be ill-posed at a far state
+        tol = max(tol, 10.0 * round_off_sensitivity(problem, r, ctrl.params.qp_backend, sol))
+    assert rel_err(res.F_bal, sol.F_bal) < tol
+    assert rel_err(res.tau, sol.tau + tau_after) < tol
+
+
+def round_off_sensitivity(problem, r, backend, sol):
+    """How far the staged solver's F_bal moves when the task columns move by round-off (1e-13
+    relative, 8 seeded nudges): the most any two correct implementations of the tick can be held to. At most
+    of the relaxed states it is round-off; with the arm damping floor (issue 37) one of them (TORO,
+    Int-over-CoM, seed 1: σ_min = 0.046, F_int ~200 N) has two relaxed optima 1.16e-4 apart that round-off
+    chooses between."""
+    rng = np.random.default_rng(7)
+    worst = 0.0
+    for _ in range(8):
+        nudged = {k: x * (1.0 + 1e-13 * rng.normal(size=x.shape)) for k, x in r.items()}
+        worst = max(worst, rel_err(solve(replace(problem, r_tasks=nudged), backend).F_bal, sol.F_bal))
+    return worst
 
 
 @pytest.mark.parametrize("backend", QP_BACKENDS)

@@ -74,7 +74,9 @@ def _floor_matrix(J_h, R, gains, floor):
 
     out = np.zeros((6, 6))
     for a in range(6):
-        kernels.arm_damping_floor(J_h, R, np.eye(6)[a], gains, floor, out[:, a])
+        kernels.arm_damping_floor(
+            J_h, np.arange(6, J_h.shape[1]), R, np.eye(6)[a], gains, floor, np.eye(6), out[:, a]
+        )
     return out
 
 
