@@ -112,6 +112,7 @@ class Controller:
         self._last_buf = np.zeros(self._buffer.size)
         # each hand's eigenvectors of J_θ J_θᵀ, the warm start of the arm damping floor (kernels.sym_eigen6)
         self._arm_U = np.tile(np.eye(6), (len(self.hands), 1, 1))
+        self._arm_count = np.zeros(1, dtype=np.int64)  # ticks, for the warm start's re-orthonormalization
 
     def scale_contact_loads(self, scales: Mapping[str, float]) -> None:
         """From the next tick on, the named contacts' f_min, f_des and f_max times s in [0, 1] (the
@@ -160,7 +161,7 @@ class Controller:
         verdict = kernels.tick_kernel(
             pv.J, pv.placements(self.data), pv.frame_ids, self.robot.frame_support, J_com, pv.com, q, v,
             ref.x_c, ref.R_c, self._hand_p, self._hand_R, ref.theta,
-            tk.hand_gains, tk.com_gains, tk.pose_gains[0], tk.pose_gains[1], tk.arm_floor, self._arm_U,
+            tk.hand_gains, tk.com_gains, tk.pose_gains[0], tk.pose_gains[1], tk.arm_floor, self._arm_U, self._arm_count,
             self._mode, self._no_M if M is None else M, pv.parent, len(self.contacts), self.params.posture_damping_reg,
             self.g_u, tq.D, tq.z_d, tq.lo_off, tq.hi_off,
             off, buf, self._cols, self._G, self._r_sum, tq.A, tq.lb, tq.ub, tq.act, tq.z,

@@ -289,10 +289,15 @@ ARM_SIGMA2_GUARD = 1e-4
 JACOBI_TOL, JACOBI_SWEEPS = 1e-13, 50
 
 
+# The warm start of the arm damping floor's eigenvectors is re-orthonormalized every this many ticks:
+# rotated every tick it drifts from orthonormal by ~4e-16 to 8e-16 per tick (2.5e-11 after 60 000 decompositions
+# without it), so 64 ticks keep it at round-off for ~1/64 of the cost of doing it every tick.
+ARM_RENORM_TICKS = 64
+
+
 @kernel
 def _orthonormalize6(U):
-    """Modified Gram-Schmidt on the columns of U (6, 6), in place: without it a warm start that is
-    rotated every tick drifts from orthonormal (measured: 2.5e-11 after 60 000 decompositions)."""
+    """Modified Gram-Schmidt on the columns of U (6, 6), in place."""
     for k in range(6):
         for m in range(k):
             t = 0.0
@@ -309,16 +314,19 @@ def _orthonormalize6(U):
 
 
 @kernel
-def gram_eigen6(J, cols, U, w):
+def gram_eigen6(J, cols, U, renorm, work):
     """The eigendecomposition J_c J_cᵀ = U diag(w) Uᵀ of the Gram matrix of J's columns cols (J: 6
     rows) by cyclic Jacobi rotations, warm-started from U (in: a guess of the eigenvectors, e.g. the
-    last tick's or I, re-orthonormalized first; out: the eigenvectors as columns). It rotates
-    A = (Uᵀ J_c)(Uᵀ J_c)ᵀ to diagonal; a hand's J_θ J_θᵀ changes little from one tick to the next, so
-    from the last tick's U one or two sweeps finish it, a fraction of a LAPACK call's cost (numba's
-    eigh: ~6 µs here, most of it copies and workspace queries). w (6,) gets the eigenvalues (unordered)."""
-    _orthonormalize6(U)
+    last tick's or I, re-orthonormalized first if renorm; out: the eigenvectors as columns). It
+    rotates A = (Uᵀ J_c)(Uᵀ J_c)ᵀ to diagonal; a hand's J_θ J_θᵀ changes little from one tick to the
+    next, so from the last tick's U one or two sweeps finish it, a fraction of a LAPACK call's cost
+    (numba's eigh: ~6 µs here, most of it copies and workspace queries). work (6, ≥ 7 + len(cols)):
+    scratch; the eigenvalues (unordered) are returned in work[:, 6]."""
+    if renorm:
+        _orthonormalize6(U)
     nc = cols.shape[0]
-    B = np.empty((6, nc))  # Uᵀ J_c
+    A = work[:, :6]
+    B = work[:, 7 : 7 + nc]  # Uᵀ J_c
     for k in range(6):
         for c in range(nc):
             j = cols[c]
@@ -326,7 +334,6 @@ def gram_eigen6(J, cols, U, w):
             for a in range(6):
                 t += U[a, k] * J[a, j]
             B[k, c] = t
-    A = np.empty((6, 6))
     for k in range(6):
         for m in range(k, 6):
             t = 0.0
@@ -367,11 +374,11 @@ def gram_eigen6(J, cols, U, w):
         if not rotated:
             break
     for k in range(6):
-        w[k] = A[k, k]
+        work[k, 6] = A[k, k]
 
 
 @kernel
-def arm_damping_floor(J_h, cols, R, twist, gains, floor, U, out):
+def arm_damping_floor(J_h, cols, R, twist, gains, floor, U, renorm, work, out):
     """out += ΔD ẋ, the interaction task's damping floor of one hand (docs/DESIGN.md §6): J_h (6, nv)
     the hand's LWA Jacobian in pinocchio coordinates, cols its joint columns J_θ (≥ 6: the joints
     that carry the hand; any superset, the other columns are zero), R its rotation, twist ẋ = J_h v,
@@ -379,11 +386,12 @@ def arm_damping_floor(J_h, cols, R, twist, gains, floor, U, out):
     [N·m·s/rad]. With J_θ J_θᵀ = Σ σ_k² u_k u_kᵀ and d_k = u_kᵀ D_i u_k (D_i = diag(D, R B Rᵀ)):
     ΔD = Σ e_k u_k u_kᵀ, e_k = max(0, δ / max(σ_k², σ_g²) − d_k), so the joint damping
     σ_k² (d_k + e_k) the hand task gives direction v_k is at least δ. U (6, 6): the warm start of the
-    eigenvectors u_k (gram_eigen6), updated in place. floor = 0: nothing."""
+    eigenvectors u_k (gram_eigen6), updated in place, re-orthonormalized first if renorm; work: its
+    scratch (6, ≥ 7 + len(cols)). floor = 0: nothing."""
     if floor == 0.0:
         return
-    w = np.empty(6)
-    gram_eigen6(J_h, cols, U, w)
+    gram_eigen6(J_h, cols, U, renorm, work)
+    w = work[:, 6]
     for k in range(6):
         d = 0.0  # d_k = u_tᵀ D u_t + u_rᵀ R B Rᵀ u_r
         c = 0.0  # u_kᵀ ẋ
@@ -848,7 +856,7 @@ TICK_OK, TICK_SINGULAR, TICK_NONFINITE, TICK_SOLVED = 0, 1, 2, 3  # tick_kernel'
 def tick_kernel(
     J_joint, oMf, fids, support, J_com, com, q, v,
     ref_x, ref_R, hand_p, hand_R, theta_d,
-    hand_gains, com_gains, K_pose, D_pose, arm_floor, arm_U,
+    hand_gains, com_gains, K_pose, D_pose, arm_floor, arm_U, arm_count,
     mode, M, parent, n_c, lam,
     g_u, D, z_d, lo_off, hi_off,
     off, buf, cols, G, r_sum, A, lb, ub, act, z,
@@ -856,8 +864,8 @@ def tick_kernel(
     """The tick from pinocchio's passes to the rows of the wrench QP, in one call (the ~20 kernel
     calls and their Python glue cost more than their arithmetic): com_coordinates, the task wrenches
     (cartesian_wrench and arm_damping_floor (δ = arm_floor; arm_U (h, 6, 6) its eigenvectors, kept
-    across ticks as the warm start) per interaction frame, cartesian_wrench for the CoM,
-    posture_torque_parts), the hierarchy's
+    across ticks as the warm start, re-orthonormalized every ARM_RENORM_TICKS-th tick, counted in
+    arm_count[0]) per interaction frame, cartesian_wrench for the CoM, posture_torque_parts), the hierarchy's
     columns (hierarchy_columns; HRO: null_space_torque and the unprojected columns), G (wrench_map),
     Σ r_k and the QP's rows (qp_rows). The same kernels in the same order as the separate calls.
 
@@ -890,6 +898,9 @@ def tick_kernel(
     damp = buf[off[12] : off[13]]
     tau_after = buf[off[13] : off[14]]
     arm_cols = np.empty(nv, dtype=np.int64)
+    arm_work = np.empty((6, 7 + nv))
+    renorm = arm_count[0] % ARM_RENORM_TICKS == 0
+    arm_count[0] += 1
     _com_coordinates_into(
         J_joint, oMf, fids, support, J_com, com, q, v, H, J, x_c, R_c, T6, T_inv6, J_t, tw, xi
     )
@@ -906,7 +917,7 @@ def tick_kernel(
                 nc += 1
         arm_damping_floor(
             J[6 * f : 6 * f + 6], arm_cols[:nc], H[f, :3, :3], tw[6 * f : 6 * f + 6], hand_gains, arm_floor,
-            arm_U[i], F_int[6 * i : 6 * i + 6],
+            arm_U[i], renorm, arm_work, F_int[6 * i : 6 * i + 6],
         )  # fmt: skip
     cartesian_wrench(x_c, R_c, xi[:6], ref_x, ref_R, com_gains, F_c)
     s_, d_ = posture_torque_parts(q[7:], v[6:], theta_d, K_pose, D_pose)

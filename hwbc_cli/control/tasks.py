@@ -67,7 +67,8 @@ class Tasks:
             )  # fmt: skip
             kernels.arm_damping_floor(
                 d.J_stack[6 * k : 6 * k + 6], np.arange(6, d.J_stack.shape[1]), H[k, :3, :3],
-                tw[6 * k : 6 * k + 6], self.hand_gains, self.arm_floor, np.eye(6), F_int[6 * i : 6 * i + 6],
+                tw[6 * k : 6 * k + 6], self.hand_gains, self.arm_floor, np.eye(6), True,
+                np.empty((6, 7 + d.J_stack.shape[1])), F_int[6 * i : 6 * i + 6],
             )  # fmt: skip
         F_c = np.empty(6)
         kernels.cartesian_wrench(d.x_c, d.R_c, d.xi[:6], ref.x_c, ref.R_c, self.com_gains, F_c)

@@ -75,7 +75,16 @@ def _floor_matrix(J_h, R, gains, floor):
     out = np.zeros((6, 6))
     for a in range(6):
         kernels.arm_damping_floor(
-            J_h, np.arange(6, J_h.shape[1]), R, np.eye(6)[a], gains, floor, np.eye(6), out[:, a]
+            J_h,
+            np.arange(6, J_h.shape[1]),
+            R,
+            np.eye(6)[a],
+            gains,
+            floor,
+            np.eye(6),
+            True,
+            np.empty((6, 7 + J_h.shape[1])),
+            out[:, a],
         )
     return out
 
@@ -123,3 +132,42 @@ def test_arm_damping_floor_lifts_every_joint_direction_to_the_floor_and_no_more(
         assert not _floor_matrix(J_h, R, tasks.hand_gains, 0.0).any()
     if seed == 0:  # at the stance each arm has directions below the floor: it acts
         assert lifted >= 2
+
+
+def test_arm_damping_floor_warm_started_along_a_path_stays_the_oracles(robot):
+    """The tick warm-starts each hand's eigenvectors from the last tick's and re-orthonormalizes them
+    every ARM_RENORM_TICKS ticks: along 3000 small steps of a joint path, ΔD ẋ equals the SVD
+    oracle's (tests/reference.py) to round-off (1e-12) at every step, as it does cold."""
+    from reference import arm_damping_floor
+
+    from hwbc_cli.control import dynamics, kernels
+    from hwbc_cli.control.params import ControllerParams
+    from hwbc_cli.control.tasks import Tasks
+
+    params = ControllerParams()
+    g = params.gains
+    tasks = Tasks(params, robot.mass, len(robot.contacts), robot.hands)
+    k = len(robot.contacts)  # the first hand
+    rng = np.random.default_rng(0)
+    q_dot = rng.normal(size=robot.model.nv) * 0.3  # rad/s, 1 ms steps: 0.9 rad over the path
+    q_dot[:6] = 0.0
+    twist = rng.normal(size=6)
+    data = robot.model.createData()
+    U, work, worst = np.eye(6), np.empty((6, 7 + robot.model.nv)), 0.0
+    for step in range(3000):
+        q = pin.integrate(robot.model, robot.q_stand, q_dot * 1e-3 * step)
+        d = dynamics.compute(robot, data, q, np.zeros(robot.model.nv))
+        J_h, R = d.J_stack[6 * k : 6 * k + 6], d.H[k, :3, :3]
+        out = np.zeros(6)
+        renorm = step % kernels.ARM_RENORM_TICKS == 0
+        kernels.arm_damping_floor(
+            J_h, np.arange(6, J_h.shape[1]), R, twist, tasks.hand_gains, tasks.arm_floor, U, renorm, work, out
+        )
+        D_i = np.zeros((6, 6))
+        D_i[:3, :3], D_i[3:, 3:] = np.diag(g.D_hand), R @ np.diag(g.B_hand) @ R.T
+        want = arm_damping_floor(J_h[:, 6:], D_i, tasks.arm_floor) @ twist
+        worst = max(worst, np.linalg.norm(out - want) / np.linalg.norm(want))
+    assert worst < 1e-12
+    assert (
+        np.abs(U.T @ U - np.eye(6)).max() < 1e-13
+    )  # measured 4.7e-14, 63 ticks after a re-orthonormalization
