@@ -38,7 +38,8 @@ def gain_rows(K: ArrayLike, D: ArrayLike, L: ArrayLike, B: ArrayLike) -> np.ndar
 class Tasks:
     """F_int (the interaction frames stacked), F_c and τ_pose of one tick, τ_pose in two parts:
     the stiffness part K_pose (θ − θ^d) and the damping part D_pose θ̇ (τ_pose is their sum). The
-    hierarchy projects them differently (ControllerParams.posture_damping_reg, hierarchy.py).
+    hierarchy projects them differently if ControllerParams.posture_damping_reg > 0 (hierarchy.py).
+    F_int includes the arm damping floor (ControllerParams.arm_damping_floor, docs/DESIGN.md §6).
 
     The interaction frames are the rows of the ComDynamics stacks after the first n_bal frames,
     in the order of `hands` (roles)."""

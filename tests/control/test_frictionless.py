@@ -1,8 +1,10 @@
 """The five paper scenarios on a frictionless plant (no joint damping, no joint friction): every
-variant stands. Before the posture damping's regularized projector (ControllerParams.
-posture_damping_reg) Int-over-CoM and HRO fell in hand_trajectory (a sole lifted at 8.5 s and
-10.0 s): the arms' weak directions, which the exact projectors strip of the posture damping,
-resonated with the 0.6 Hz hand motion. Long (15 runs, two processes): marked slow."""
+variant stands. With Table II's hand damping and the exact projectors alone Int-over-CoM and HRO
+fell in hand_trajectory (a sole lifted at 8.5 s and 10.0 s): the arms' weak directions, which the
+exact projectors strip of the posture damping, resonated with the 0.6 Hz hand motion. The
+interaction task's arm damping floor (ControllerParams.arm_damping_floor, issue 37; before it the
+regularized posture damping projector, posture_damping_reg = 0.01) keeps them standing. Long (15
+runs, two processes): marked slow."""
 
 from __future__ import annotations
 

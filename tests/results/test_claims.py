@@ -35,12 +35,13 @@ def test_no_paper_run_falls(paper):
 def test_com_step_int_over_com_protects_the_hand(paper):
     """Fig. 3: Int-over-CoM's hand errors are significantly smaller than HRO's and CoM-over-Int's."""
     _, s = paper
-    for q, k_max in (("hand_r_pos_err", 0.3), ("hand_r_rot_err", 0.4)):  # measured 0.176, 0.246
+    # measured 0.133, 0.0686 (before issue 37, λ = 0.01: 0.176, 0.246)
+    for q, k_max in (("hand_r_pos_err", 0.3), ("hand_r_rot_err", 0.4)):
         ioc = v(s, "com_step", "int_over_com", q, "peak")
         others = min(v(s, "com_step", x, q, "peak") for x in ("hro", "com_over_int"))
         assert ioc / others < k_max, q
-    assert v(s, "com_step", "int_over_com", "hand_r_pos_err", "peak") < 2.5e-3  # measured 1.34e-3 m
-    assert v(s, "com_step", "hro", "hand_r_pos_err", "peak") < 1.5e-2  # measured 7.8e-3 m
+    assert v(s, "com_step", "int_over_com", "hand_r_pos_err", "peak") < 2.5e-3  # measured 0.935e-3 m
+    assert v(s, "com_step", "hro", "hand_r_pos_err", "peak") < 1.5e-2  # measured 7.0e-3 m
 
 
 def test_com_step_com_over_int_a_bit_worse_than_hro(paper):
@@ -58,7 +59,7 @@ def test_com_rotation_com_over_int_worst_and_int_over_com_like_hro(paper):
     coi = v(s, "com_rotation", "com_over_int", "hand_r_pos_err", "rms")
     ioc = v(s, "com_rotation", "int_over_com", "hand_r_pos_err", "rms")
     hro = v(s, "com_rotation", "hro", "hand_r_pos_err", "rms")
-    assert max(ioc, hro) / coi < 0.9  # measured 0.767
+    assert max(ioc, hro) / coi < 0.9  # measured 0.751
     assert 0.8 < ioc / hro < 1.25  # measured 1.02
 
 
@@ -67,8 +68,8 @@ def test_hand_step_com_over_int_protects_the_com(paper):
     _, s = paper
     coi = v(s, "hand_step", "com_over_int", "com_pos_err", "peak")
     others = min(v(s, "hand_step", x, "com_pos_err", "peak") for x in ("hro", "int_over_com"))
-    assert coi / others < 0.05  # measured 0.0074
-    assert others < 0.02  # measured 6.8e-3 m
+    assert coi / others < 0.05  # measured 0.0087
+    assert others < 0.02  # measured 6.4e-3 m
 
 
 def test_hand_trajectory_com_over_int_best_in_com_position(paper):
@@ -77,7 +78,7 @@ def test_hand_trajectory_com_over_int_best_in_com_position(paper):
     _, s = paper
     coi = v(s, "hand_trajectory", "com_over_int", "com_pos_err", "rms")
     others = min(v(s, "hand_trajectory", x, "com_pos_err", "rms") for x in ("hro", "int_over_com"))
-    assert coi / others < 0.95  # measured 0.865
+    assert coi / others < 0.95  # measured 0.913 (0.865 before issue 37)
 
 
 def test_hand_trajectory_orientation_about_equal_with_joint_friction(paper):
@@ -87,7 +88,7 @@ def test_hand_trajectory_orientation_about_equal_with_joint_friction(paper):
     CoM-over-Int had half the others' error (2.0, README "Deviations from the paper")."""
     _, s = paper
     errs = [v(s, "hand_trajectory", x, "com_rot_err", "rms") for x in VARIANTS]
-    assert max(errs) / min(errs) < 1.4  # measured 1.18
+    assert max(errs) / min(errs) < 1.4  # measured 1.16
     assert min(errs) == v(s, "hand_trajectory", "com_over_int", "com_rot_err", "rms")  # still the best
 
 
@@ -98,10 +99,10 @@ def test_hand_loads_only_com_over_int_has_a_steady_state_error(paper):
     _, s = paper
     coi = v(s, "hand_loads", "com_over_int", "com_pos_err", "steady_state")
     worst = max(v(s, "hand_loads", x, "com_pos_err", "steady_state") for x in ("hro", "int_over_com"))
-    assert worst / coi < 0.2  # measured 0.144
-    assert worst < 8e-3  # measured 5.0e-3 m
+    assert worst / coi < 0.2  # measured 0.147
+    assert worst < 8e-3  # measured 5.1e-3 m
     assert 0.02 < coi < 0.09  # measured 0.035 m
-    assert v(s, "hand_loads", "com_over_int", "com_rot_err", "steady_state") > 0.005  # measured 0.0106 rad
+    assert v(s, "hand_loads", "com_over_int", "com_rot_err", "steady_state") > 0.005  # measured 0.0107 rad
 
 
 def test_fresh_run_reproduces_the_committed_results(paper):

@@ -17,24 +17,32 @@ pytestmark = pytest.mark.slow
 
 # (scenario, the claim's quantity and statistic) → (verdict, ratio low, ratio high): measured ratio in the comment
 EXPECTED = {
-    ("com_rotation", "hand_r_pos_err", "rms", "int_over_com+hro"): ("held", 0.5, 0.95),  # 0.801
-    ("com_rotation", "hand_r_pos_err", "rms", "int_over_com"): ("held", 0.75, 1.2),  # 0.895 (vs hro)
-    ("com_step", "hand_r_pos_err", "peak", "int_over_com"): ("held", 0.05, 0.3),  # 0.137
-    ("com_step", "hand_r_rot_err", "peak", "int_over_com"): ("held", 0.03, 0.25),  # 0.092
-    ("com_step", "hand_r_pos_err", "peak", "com_over_int"): ("held", 1.1, 1.8),  # 1.34
+    ("com_rotation", "hand_r_pos_err", "rms", "int_over_com+hro"): ("held", 0.5, 0.95),  # 0.790
+    ("com_rotation", "hand_r_pos_err", "rms", "int_over_com"): ("held", 0.75, 1.2),  # 0.884 (vs hro)
+    ("com_step", "hand_r_pos_err", "peak", "int_over_com"): (
+        "held",
+        0.05,
+        0.3,
+    ),  # 0.152 (0.137 before issue 37)
+    ("com_step", "hand_r_rot_err", "peak", "int_over_com"): (
+        "held",
+        0.03,
+        0.25,
+    ),  # 0.061 (0.092 before issue 37)
+    ("com_step", "hand_r_pos_err", "peak", "com_over_int"): ("held", 1.1, 1.8),  # 1.15 (1.34 before issue 37)
     # NOT held: the plant's 5 N·m Coulomb friction is 28 % of Talos's elbow limit (TORO: 12.5 %); it
     # holds ~3 mm of CoM error in every variant while 2.06 kg moves CoM-over-Int's CoM only ~11 mm
     # (without plant friction: 0.019, held)
-    ("hand_loads", "com_pos_err", "steady_state", "hro+int_over_com"): ("NOT held", 0.25, 0.45),  # 0.326
-    ("hand_step", "com_pos_err", "peak", "com_over_int"): ("held", 0.0, 0.05),  # 0.00606
-    ("hand_trajectory", "com_pos_err", "rms", "com_over_int"): ("held", 0.5, 0.95),  # 0.758
+    ("hand_loads", "com_pos_err", "steady_state", "hro+int_over_com"): ("NOT held", 0.25, 0.45),  # 0.324
+    ("hand_step", "com_pos_err", "peak", "com_over_int"): ("held", 0.0, 0.05),  # 0.00668
+    ("hand_trajectory", "com_pos_err", "rms", "com_over_int"): ("held", 0.5, 0.95),  # 0.781
     # NOT held: CoM-over-Int keeps the CoM frame's orientation markedly better than the two variants
     # that put the hands first (rms 0.0115 vs 0.0207 / 0.0180 rad)
     ("hand_trajectory", "com_rot_err", "rms", "hro+int_over_com+com_over_int"): (
         "NOT held",
         1.55,
         2.5,
-    ),  # 1.80
+    ),  # 1.60 (1.80 before issue 37)
 }
 
 

@@ -40,21 +40,23 @@ def test_every_variant_recovers(pushed):
 
 
 def test_int_over_com_keeps_the_hands_still(pushed):
-    """Measured 0.505 (TORO: just above the claim's 0.5, NOT held) and 0.376 (Talos, held)."""
+    """Measured 0.487 (TORO, held; 0.505, NOT held, before issue 37's arm damping floor) and 0.342
+    (Talos, held; 0.376 before)."""
     robot, _, s, _ = pushed
     assert ratio(s, "int_over_com", "hand_r_pos_err", "peak") < {"toro": 0.6, "talos": 0.5}[robot]
 
 
 def test_com_over_int_recovers_the_com_fastest_but_not_with_a_smaller_peak(pushed):
-    """The recovery time is CoM-over-Int's (0.894 TORO, 0.584 Talos); the peak CoM error is the
-    push's, the same for all three within 1 % (0.995 TORO held, 1.003 Talos NOT held)."""
+    """The recovery time is CoM-over-Int's (0.890 TORO, 0.583 Talos); the peak CoM error is the
+    push's, the same for all three within 1.5 % (0.987 TORO, 0.986 Talos: both held since issue 37;
+    before it 0.995 and 1.003, NOT held on Talos: a coin toss)."""
     _, _, s, _ = pushed
     assert ratio(s, "com_over_int", "com_recovery_time", "peak") < 0.95
     assert 0.97 < ratio(s, "com_over_int", "com_pos_err", "peak") < 1.03
 
 
 def test_hro_like_int_over_com_in_the_com(pushed):
-    """Same task order: HRO's CoM error rms within 2 % of Int-over-CoM's (0.997 TORO, 0.982 Talos)."""
+    """Same task order: HRO's CoM error rms within 2 % of Int-over-CoM's (1.004 TORO, 1.016 Talos)."""
     _, _, s, _ = pushed
     r = value(s, "push_recovery", "hro", "com_pos_err", "rms") / value(
         s, "push_recovery", "int_over_com", "com_pos_err", "rms"
@@ -65,7 +67,7 @@ def test_hro_like_int_over_com_in_the_com(pushed):
 def test_the_verdicts_as_measured(pushed):
     robot, _, _, verdicts = pushed
     expected = {
-        "toro": ["NOT held", "held", "held", "held"],
-        "talos": ["held", "NOT held", "held", "held"],
+        "toro": ["held", "held", "held", "held"],  # before issue 37: the hands' claim NOT held (0.505)
+        "talos": ["held", "held", "held", "held"],  # before issue 37: the CoM peak's NOT held (1.003)
     }[robot]
     assert [vd.label for vd in verdicts] == expected
