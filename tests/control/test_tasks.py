@@ -5,7 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from reference import cartesian_wrench, posture_torque, quat_of, rotation_moment
+from conftest import random_state
+from reference import arm_damping_floor, cartesian_wrench, posture_torque, quat_of, rotation_moment
+
+from hwbc_cli.control import dynamics, kernels
+from hwbc_cli.control.params import ControllerParams
+from hwbc_cli.control.tasks import Tasks
 
 
 def _potential(R, R_d, L):
@@ -70,8 +75,6 @@ def test_translational_part_and_damping_signs():
 
 def _floor_matrix(J_h, R, gains, floor):
     """ΔD of kernels.arm_damping_floor as a matrix: the kernel is linear in the twist."""
-    from hwbc_cli.control import kernels
-
     out = np.zeros((6, 6))
     for a in range(6):
         kernels.arm_damping_floor(
@@ -94,12 +97,6 @@ def test_arm_damping_floor_lifts_every_joint_direction_to_the_floor_and_no_more(
     """For each hand, with J_θ = U Σ Vᵀ (the hand's joint columns) and D_i Table II's damping:
     ΔD ⪰ 0; the joint damping σ_k² u_kᵀ (D_i + ΔD) u_k along each v_k is max(σ_k² u_kᵀ D_i u_k, δ);
     where Table II already gives δ, ΔD leaves D_i alone (ΔD u_k = 0); δ = 0 adds nothing."""
-    from conftest import random_state
-
-    from hwbc_cli.control import dynamics
-    from hwbc_cli.control.params import ControllerParams
-    from hwbc_cli.control.tasks import Tasks
-
     q, v = robot.state_map.to_pin(*random_state(robot, seed))
     if seed == 0:
         q = robot.q_stand.copy()
@@ -138,12 +135,6 @@ def test_arm_damping_floor_warm_started_along_a_path_stays_the_oracles(robot):
     """The tick warm-starts each hand's eigenvectors from the last tick's and re-orthonormalizes them
     every ARM_RENORM_TICKS ticks: along 3000 small steps of a joint path, ΔD ẋ equals the SVD
     oracle's (tests/reference.py) to round-off (1e-12) at every step, as it does cold."""
-    from reference import arm_damping_floor
-
-    from hwbc_cli.control import dynamics, kernels
-    from hwbc_cli.control.params import ControllerParams
-    from hwbc_cli.control.tasks import Tasks
-
     params = ControllerParams()
     g = params.gains
     tasks = Tasks(params, robot.mass, len(robot.contacts), robot.hands)

@@ -3,7 +3,7 @@ committed results/ twice, edits NEW in one known way and checks that exactly tha
 reported, flagged and gated on by --check, in every format.
 
 In com_step/summary.csv line 2 is int_over_com hand_r_pos_err (line 1 is the header): peak
-0.00134473634, rms 0.000271731287, steady_state 1.55939323e-06; lines 6 and 7 are hro.
+0.000934735837, rms 0.000168148173, steady_state 4.14931133e-09; lines 6 and 7 are hro.
 """
 
 from __future__ import annotations
@@ -64,29 +64,29 @@ def test_one_changed_value_is_exactly_the_one_flagged_row_with_its_relative_chan
     assert (row["kind"], row["scenario"], row["variant"], row["quantity"], row["statistic"]) == (
         "metric", "com_step", "int_over_com", "hand_r_pos_err", "rms",
     )  # fmt: skip
-    assert (row["old"], row["new"]) == (0.000271731287, 0.0003)
-    assert row["change"] == pytest.approx(0.0003 - 0.000271731287, rel=1e-12)
+    assert (row["old"], row["new"]) == (0.000168148173, 0.0003)
+    assert row["change"] == pytest.approx(0.0003 - 0.000168148173, rel=1e-12)
     assert row["rel_change"] == pytest.approx(
-        (0.0003 - 0.000271731287) / 0.000271731287, rel=1e-12
-    )  # +10.4 %
+        (0.0003 - 0.000168148173) / 0.000168148173, rel=1e-12
+    )  # +78.4 %
     assert row["note"] == "beyond the tolerance" and row["present"] == "both"
     res = hwbc("compare", str(old), str(new), "--check", "--format", "md")
     assert res.returncode == 1
     assert res.stderr.splitlines() == [
-        "error: com_step int_over_com hand_r_pos_err rms: 0.0002717 → 0.0003 (+10.4 %): beyond the tolerance"
+        "error: com_step int_over_com hand_r_pos_err rms: 0.0001681 → 0.0003 (+78.4 %): beyond the tolerance"
     ]
     assert "1 of 90 values changed beyond the tolerance, 0 claims newly not held" in res.stdout
-    assert "| com_step | int_over_com | hand_r_pos_err [m] | rms | 0.000272 | 0.0003 |" in res.stdout
+    assert "| com_step | int_over_com | hand_r_pos_err [m] | rms | 0.000168 | 0.0003 |" in res.stdout
     assert res.stdout.count("CHANGED") == 1
     # a larger tolerance accepts it
-    loose = hwbc("compare", str(old), str(new), "--check", "--tolerance", "0.2", "--format", "csv")
+    loose = hwbc("compare", str(old), str(new), "--check", "--tolerance", "0.8", "--format", "csv")
     assert loose.returncode == 0 and loose.stderr == ""
 
 
 def test_the_floor_keeps_a_settled_runs_residual_from_being_flagged(folders):
-    """steady_state 1.56e-6 m → 2.0e-6 m is +28 %, but 0.44 µm: below the default floor of 1 µm."""
+    """steady_state 4.1e-9 m → 5.0e-7 m is +12 000 %, but 0.50 µm: below the default floor of 1 µm."""
     old, new = folders
-    set_cell(new, "com_step", 2, "steady_state", "2.0e-06")
+    set_cell(new, "com_step", 2, "steady_state", "5.0e-07")
     df = diff_csv(old, new, "--check")
     assert not df["flagged"].any()
     row = df[
@@ -94,7 +94,7 @@ def test_the_floor_keeps_a_settled_runs_residual_from_being_flagged(folders):
         & (df["statistic"] == "steady_state")
         & (df["scenario"] == "com_step")
     ]
-    assert row.iloc[0]["rel_change"] == pytest.approx(2.0e-6 / 1.55939323e-06 - 1)
+    assert row.iloc[0]["rel_change"] == pytest.approx(5.0e-7 / 4.14931133e-09 - 1)
     strict = diff_csv(old, new, "--check", "--floor", "1e-7", code=1)
     assert strict["flagged"].sum() == 1
 
@@ -109,12 +109,12 @@ def test_a_claim_that_flips_to_not_held_stands_out_and_fails_check(folders):
     c = flipped.iloc[0]
     assert c["claim"].startswith("Int-over-CoM: right-hand position error significantly smaller")
     assert (c["verdict_old"], c["verdict_new"], c["note"]) == ("held", "NOT held", "FLIPPED: held → NOT held")
-    assert c["new"] == pytest.approx(0.005 / 0.00765233355)
+    assert c["new"] == pytest.approx(0.005 / 0.00701905091)
     assert rows(df, "metric")["flagged"].sum() == 1  # the peak itself
     md = hwbc("compare", str(old), str(new), "--format", "md", "--check")
     assert md.returncode == 1 and "FLIPPED: held → NOT held" in md.stdout
     assert "1 claim newly not held" in md.stdout
-    assert sum("FLIPPED: held → NOT held (ratio 0.176 → 0.653)" in ln for ln in md.stderr.splitlines()) == 1
+    assert sum("FLIPPED: held → NOT held (ratio 0.133 → 0.712)" in ln for ln in md.stderr.splitlines()) == 1
     # the other way round the claim is held again: shown, not flagged (only the value is)
     back = diff_csv(new, old, code=0)
     c = rows(back, "claim")[rows(back, "claim")["verdict_old"] == "NOT held"].iloc[0]
@@ -191,7 +191,7 @@ def test_a_configuration_difference_is_named_and_compared_all_the_same(folders):
     ]
     assert entry["packages"] == [{"package": "numpy", "old": ["2.4.6"], "new": ["9.9.9"]}]
     assert (entry["scenario_hash_old"], entry["scenario_hash_new"]) == (
-        "b0c85a86b1e1d9b0",
+        "b88d1c21fdf97a03",  # the committed com_step runs (results/)
         "0123456789abcdef",
     )
     assert entry["git_revision_new"] == ["abcdef0123456789"]
@@ -216,7 +216,7 @@ def test_the_json_records_have_the_documented_keys(folders):
         assert f'"{key}"' in doc_text, key
     (changed,) = [m for m in doc["metrics"] if m["flagged"]]
     assert (
-        changed["rel_change"] == pytest.approx(0.0003 / 0.000271731287 - 1)
+        changed["rel_change"] == pytest.approx(0.0003 / 0.000168148173 - 1)
         and changed["joint_limits_new"] == []
     )
 

@@ -120,7 +120,7 @@ def _two_problems(root: Path) -> None:
 
 def _many_bad_rows(root: Path) -> None:
     lines = _lines(root)
-    _write_lines(root, lines[:1] + [lines[2].replace("0.00629494301", f"x{k}") for k in range(25)])
+    _write_lines(root, lines[:1] + [lines[2].replace("0.00118855204", f"x{k}") for k in range(25)])
 
 
 class Case(NamedTuple):
@@ -190,7 +190,7 @@ CASES: dict[str, Case] = {
         lambda r: _set(r, 3, "steady_state", "-3e-05"), (f"{SUMMARY}:3: steady_state -3e-05 is negative",)
     ),
     "rms_above_peak": Case(
-        lambda r: _set(r, 3, "rms", "0.5"), (f"{SUMMARY}:3: rms 0.5 exceeds peak 0.00629494",)
+        lambda r: _set(r, 3, "rms", "0.5"), (f"{SUMMARY}:3: rms 0.5 exceeds peak 0.00118855",)
     ),
     "unknown_variant": Case(
         lambda r: _set(r, 3, "variant", "foo"),
@@ -412,7 +412,7 @@ def test_a_run_that_fell_before_t0_has_empty_statistics_and_invalid_claims(tmp_p
         _set(root, line, "status", "fell")
     res = hwbc("compare", str(root), "--format", "md")
     assert res.returncode == 0, res.stderr
-    assert "| com_step | hand_r_pos_err [m] | peak | 0.00134 | 0.0082 | nan (fell) |" in res.stdout
+    assert "| com_step | hand_r_pos_err [m] | peak | 0.000935 | 0.0075 | nan (fell) |" in res.stdout
     assert _verdicts(res.stdout, "com_step") == ["invalid (hro fell)"] * 3
 
 

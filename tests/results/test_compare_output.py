@@ -63,7 +63,7 @@ def fell(root: Path) -> None:
 
 
 def not_held(root: Path) -> None:
-    """int_over_com's right-hand peak error 0.005 m: 0.005 / 0.00765 (hro) > 0.5, the first claim
+    """int_over_com's right-hand peak error 0.005 m: 0.005 / 0.00702 (hro) > 0.5, the first claim
     of com_step ("significantly smaller") is NOT held."""
     set_cell(root, "com_step", 2, "peak", "0.005")
 
@@ -123,7 +123,7 @@ def test_the_tidy_csv_has_one_row_per_claim_with_its_ratio_bounds_and_verdict():
         "int_over_com", "hro+com_over_int", 0.0, 0.5,
     )  # fmt: skip
     # max(subject) / min(others), from summary.csv's values at full precision
-    assert first["value"] == 0.00134473634 / min(0.00765233355, 0.00819831193)
+    assert first["value"] == 0.000934735837 / min(0.00701905091, 0.00750477539)
 
 
 def test_talos_claims_that_are_not_held_say_so_in_the_tidy_csv():
