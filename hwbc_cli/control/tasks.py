@@ -38,7 +38,8 @@ def gain_rows(K: ArrayLike, D: ArrayLike, L: ArrayLike, B: ArrayLike) -> np.ndar
 class Tasks:
     """F_int (the interaction frames stacked), F_c and τ_pose of one tick, τ_pose in two parts:
     the stiffness part K_pose (θ − θ^d) and the damping part D_pose θ̇ (τ_pose is their sum). The
-    hierarchy projects them differently (ControllerParams.posture_damping_reg, hierarchy.py).
+    hierarchy projects them differently if ControllerParams.posture_damping_reg > 0 (hierarchy.py).
+    F_int includes the arm damping floor (ControllerParams.arm_damping_floor, docs/DESIGN.md §6).
 
     The interaction frames are the rows of the ComDynamics stacks after the first n_bal frames,
     in the order of `hands` (roles)."""
@@ -48,6 +49,8 @@ class Tasks:
         self.hand_gains = gain_rows(g.K_hand, g.D_hand, g.L_hand, g.B_hand)
         self.com_gains = gain_rows(g.K_c, com_damping(params, mass), g.L_c, g.B_c)
         self.pose_gains = (float(g.K_pose), float(g.D_pose))
+        # δ of the interaction task's arm damping floor (docs/DESIGN.md §6): arm_damping_floor · D_pose
+        self.arm_floor = float(params.arm_damping_floor) * float(g.D_pose)
         self.n_bal, self.hands = n_bal, hands
 
     def wrenches(
@@ -62,6 +65,11 @@ class Tasks:
             kernels.cartesian_wrench(
                 H[k, :3, 3], H[k, :3, :3], tw[6 * k : 6 * k + 6], p_d, R_d, self.hand_gains,
                 F_int[6 * i : 6 * i + 6],
+            )  # fmt: skip
+            kernels.arm_damping_floor(
+                d.J_stack[6 * k : 6 * k + 6], np.arange(6, d.J_stack.shape[1]), H[k, :3, :3],
+                tw[6 * k : 6 * k + 6], self.hand_gains, self.arm_floor, np.eye(6), True,
+                np.empty((6, 7 + d.J_stack.shape[1])), F_int[6 * i : 6 * i + 6],
             )  # fmt: skip
         F_c = np.empty(6)
         kernels.cartesian_wrench(d.x_c, d.R_c, d.xi[:6], ref.x_c, ref.R_c, self.com_gains, F_c)

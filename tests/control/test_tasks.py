@@ -5,7 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from reference import cartesian_wrench, posture_torque, quat_of, rotation_moment
+from conftest import random_state
+from reference import arm_damping_floor, cartesian_wrench, posture_torque, quat_of, rotation_moment
+
+from hwbc_cli.control import dynamics, kernels
+from hwbc_cli.control.params import ControllerParams
+from hwbc_cli.control.tasks import Tasks
 
 
 def _potential(R, R_d, L):
@@ -63,3 +68,97 @@ def test_translational_part_and_damping_signs():
     np.testing.assert_allclose(F[3:], R @ (B * (R.T @ twist[3:])), atol=1e-12)  # no error: damping only
     tau = posture_torque(np.array([0.2]), np.array([0.5]), np.array([0.1]), 10.0, 1.0)
     np.testing.assert_allclose(tau, [1.5])
+
+
+# -- the interaction task's arm damping floor (docs/DESIGN.md §6, issue 37) -------------------------
+
+
+def _floor_matrix(J_h, R, gains, floor):
+    """ΔD of kernels.arm_damping_floor as a matrix: the kernel is linear in the twist."""
+    out = np.zeros((6, 6))
+    for a in range(6):
+        kernels.arm_damping_floor(
+            J_h,
+            np.arange(6, J_h.shape[1]),
+            R,
+            np.eye(6)[a],
+            gains,
+            floor,
+            np.eye(6),
+            True,
+            np.empty((6, 7 + J_h.shape[1])),
+            out[:, a],
+        )
+    return out
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_arm_damping_floor_lifts_every_joint_direction_to_the_floor_and_no_more(robot, seed):
+    """For each hand, with J_θ = U Σ Vᵀ (the hand's joint columns) and D_i Table II's damping:
+    ΔD ⪰ 0; the joint damping σ_k² u_kᵀ (D_i + ΔD) u_k along each v_k is max(σ_k² u_kᵀ D_i u_k, δ);
+    where Table II already gives δ, ΔD leaves D_i alone (ΔD u_k = 0); δ = 0 adds nothing."""
+    q, v = robot.state_map.to_pin(*random_state(robot, seed))
+    if seed == 0:
+        q = robot.q_stand.copy()
+    d = dynamics.compute(robot, robot.model.createData(), q, v)
+    params = ControllerParams()
+    tasks = Tasks(params, robot.mass, len(robot.contacts), robot.hands)
+    delta = tasks.arm_floor
+    assert delta == params.gains.D_pose  # the rule: a = 1
+    g = params.gains
+    lifted = 0
+    for i, _ in enumerate(robot.hands):
+        k = len(robot.contacts) + i
+        J_h, R = d.J_stack[6 * k : 6 * k + 6], d.H[k, :3, :3]
+        D_i = np.zeros((6, 6))
+        D_i[:3, :3], D_i[3:, 3:] = np.diag(g.D_hand), R @ np.diag(g.B_hand) @ R.T
+        dD = _floor_matrix(J_h, R, tasks.hand_gains, delta)
+        assert np.abs(dD - dD.T).max() <= 1e-12 * np.abs(dD).max(initial=1.0)
+        assert np.linalg.eigvalsh(dD).min() >= -1e-9 * np.abs(dD).max(initial=1.0)
+        U, sig, _ = np.linalg.svd(J_h[:, 6:])
+        assert sig.min() >= 0.01  # above the division guard σ_g at these states
+        for kk in range(6):
+            u, s2 = U[:, kk], sig[kk] ** 2
+            table = s2 * u @ D_i @ u
+            got = s2 * u @ (D_i + dD) @ u
+            assert got == pytest.approx(max(table, delta), rel=1e-9)
+            if table >= delta:
+                assert np.linalg.norm(dD @ u) <= 1e-9 * delta / s2
+            else:
+                lifted += 1
+        assert not _floor_matrix(J_h, R, tasks.hand_gains, 0.0).any()
+    if seed == 0:  # at the stance each arm has directions below the floor: it acts
+        assert lifted >= 2
+
+
+def test_arm_damping_floor_warm_started_along_a_path_stays_the_oracles(robot):
+    """The tick warm-starts each hand's eigenvectors from the last tick's and re-orthonormalizes them
+    every ARM_RENORM_TICKS ticks: along 3000 small steps of a joint path, ΔD ẋ equals the SVD
+    oracle's (tests/reference.py) to round-off (1e-12) at every step, as it does cold."""
+    params = ControllerParams()
+    g = params.gains
+    tasks = Tasks(params, robot.mass, len(robot.contacts), robot.hands)
+    k = len(robot.contacts)  # the first hand
+    rng = np.random.default_rng(0)
+    q_dot = rng.normal(size=robot.model.nv) * 0.3  # rad/s, 1 ms steps: 0.9 rad over the path
+    q_dot[:6] = 0.0
+    twist = rng.normal(size=6)
+    data = robot.model.createData()
+    U, work, worst = np.eye(6), np.empty((6, 7 + robot.model.nv)), 0.0
+    for step in range(3000):
+        q = pin.integrate(robot.model, robot.q_stand, q_dot * 1e-3 * step)
+        d = dynamics.compute(robot, data, q, np.zeros(robot.model.nv))
+        J_h, R = d.J_stack[6 * k : 6 * k + 6], d.H[k, :3, :3]
+        out = np.zeros(6)
+        renorm = step % kernels.ARM_RENORM_TICKS == 0
+        kernels.arm_damping_floor(
+            J_h, np.arange(6, J_h.shape[1]), R, twist, tasks.hand_gains, tasks.arm_floor, U, renorm, work, out
+        )
+        D_i = np.zeros((6, 6))
+        D_i[:3, :3], D_i[3:, 3:] = np.diag(g.D_hand), R @ np.diag(g.B_hand) @ R.T
+        want = arm_damping_floor(J_h[:, 6:], D_i, tasks.arm_floor) @ twist
+        worst = max(worst, np.linalg.norm(out - want) / np.linalg.norm(want))
+    assert worst < 1e-12
+    assert (
+        np.abs(U.T @ U - np.eye(6)).max() < 1e-13
+    )  # measured 4.7e-14, 63 ticks after a re-orthonormalization
