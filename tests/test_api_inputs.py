@@ -9,6 +9,7 @@ import decimal
 import json
 import os
 import shutil
+import time
 import warnings
 from pathlib import Path
 
@@ -103,7 +104,11 @@ def test_open_results_checks_what_compare_checks(tmp_path, damage):
 def test_a_reused_pid_does_not_keep_a_killed_run_running(tmp_path):
     info = json.loads((ROOT / "results" / "com_step" / "hro" / "run.json").read_text())
     info["status"] = "running"
-    info["writer"] = {"host": os.uname().nodename, "pid": 1}  # pid 1 lives, but is not the writer
+    began = process_start(1) - 60  # the run began before pid 1's process did: pid 1 is not its writer
+    info["started"] = time.strftime("%Y-%m-%dT%H:%M:%S%z", time.localtime(began))
+    info["writer"] = {"host": os.uname().nodename, "pid": 1}  # a run.json without process_start
+    assert run_status(info)[0] == "interrupted"
+    info["writer"]["process_start"] = began  # with it: pid 1's process is another one
     assert run_status(info)[0] == "interrupted"
     info["writer"]["process_start"] = process_start(1)  # the writer itself, still going
     assert run_status(info)[0] == "running"
