@@ -30,7 +30,7 @@ import pandas as pd
 import yaml
 
 from hwbc_cli.control.variants import get_variant
-from hwbc_cli.errors import HwbcError
+from hwbc_cli.errors import HwbcError, a_type
 from hwbc_cli.experiment.scenario import (
     Claim,
     Overrides,
@@ -70,7 +70,7 @@ def load(
     if isinstance(source, Mapping):
         return scenario_from_dict(source, robots, robot, set)
     if not isinstance(source, str | Path):
-        raise HwbcError(f"load: expected a file path, a mapping or a Scenario, got {_what(source)}")
+        raise HwbcError(f"load: expected a file path, a mapping or a Scenario, got {a_type(source)}")
     if Path(source).is_dir():
         raise HwbcError(f"{source}: a folder holds several scenarios; use load_all")
     return load_scenario(source, robots, robot, set)
@@ -90,11 +90,11 @@ def load_all(
     elif isinstance(sources, Iterable) and not isinstance(sources, bytes):
         items = list(sources)
     else:
-        raise HwbcError(f"expected scenario files, folders, mappings or Scenarios, got {_what(sources)}")
+        raise HwbcError(f"expected scenario files, folders, mappings or Scenarios, got {a_type(sources)}")
     if not items:
         raise HwbcError("no scenarios given")
     if wrong := [x for x in items if not isinstance(x, str | Path | Mapping | Scenario)]:
-        raise HwbcError(f"expected scenario files, folders, mappings or Scenarios, got {_what(wrong[0])}")
+        raise HwbcError(f"expected scenario files, folders, mappings or Scenarios, got {a_type(wrong[0])}")
     files = [x for x in items if isinstance(x, str | Path)]
     out = load_scenarios(files, robots, robot, set) if files else []
     out += [load(x, set=set, robot=robot, robots=robots) for x in items if not isinstance(x, str | Path)]
@@ -164,12 +164,6 @@ def fresh_folder(root: Path = RUNS_ROOT) -> Path:
     return folder
 
 
-def _what(x: Any) -> str:
-    """A value's type in a message (not its text)."""
-    name = type(x).__name__
-    return f"{'an' if name[:1].lower() in 'aeiou' else 'a'} {name}"
-
-
 def _variant_names(variants: str | Sequence[str] | None) -> list[str]:
     """`variants` as a list of distinct names: None is every variant (an empty list is refused: it
     would run none, or silently all)."""
@@ -178,12 +172,12 @@ def _variant_names(variants: str | Sequence[str] | None) -> list[str]:
     if isinstance(variants, str):
         variants = [variants]
     if not isinstance(variants, Iterable) or isinstance(variants, bytes | Mapping):
-        raise HwbcError(f"variants: expected variant names (e.g. ['hro']) or None, got {_what(variants)}")
+        raise HwbcError(f"variants: expected variant names (e.g. ['hro']) or None, got {a_type(variants)}")
     names = list(variants)
     if not names:
         raise HwbcError("variants: an empty list runs nothing; give names, or None for every variant")
     if bad := [v for v in names if not isinstance(v, str)]:
-        raise HwbcError(f"variants: expected names (strings), got {_what(bad[0])}")
+        raise HwbcError(f"variants: expected names (strings), got {a_type(bad[0])}")
     return list(dict.fromkeys(names))
 
 
@@ -219,11 +213,11 @@ def run(
     wanted = _variant_names(variants)
     if isinstance(jobs, bool) or not isinstance(jobs, int | np.integer) or jobs < 1:
         raise HwbcError(f"jobs: expected a whole number >= 1, got {jobs!r}" if isinstance(jobs, int | float)
-                        else f"jobs: expected a whole number >= 1, got {_what(jobs)}")  # fmt: skip
+                        else f"jobs: expected a whole number >= 1, got {a_type(jobs)}")  # fmt: skip
     if out is not None and not isinstance(out, str | Path):
-        raise HwbcError(f"out: expected a folder path or None, got {_what(out)}")
+        raise HwbcError(f"out: expected a folder path or None, got {a_type(out)}")
     if progress is not None and not callable(progress):
-        raise HwbcError(f"progress: expected a function (key, fraction) or None, got {_what(progress)}")
+        raise HwbcError(f"progress: expected a function (key, fraction) or None, got {a_type(progress)}")
     loaded = load_all(scenarios, set=set, robot=robot)
     check_variants(loaded, wanted)
     folder = Path(out) if out is not None else fresh_folder()
@@ -236,7 +230,7 @@ def run(
 def open_results(folder: str | Path) -> Results:
     """The Results of an existing results folder (`hwbc run --out`, `make reproduce-figures`)."""
     if not isinstance(folder, str | Path):
-        raise HwbcError(f"open_results: expected a folder path, got {_what(folder)}")
+        raise HwbcError(f"open_results: expected a folder path, got {a_type(folder)}")
     folder = Path(folder)
     if not folder.is_dir():
         raise HwbcError(f"{folder}: no such folder")
@@ -280,7 +274,7 @@ def compare(
     HwbcError with every problem."""
     for x in (a, b):
         if x is not None and not isinstance(x, Results | str | Path):
-            raise HwbcError(f"compare: expected a Results or a results folder's path, got {_what(x)}")
+            raise HwbcError(f"compare: expected a Results or a results folder's path, got {a_type(x)}")
     old = tables.read_results(a.folder if isinstance(a, Results) else Path(a))
     if b is None:
         return tables.tidy(old)

@@ -16,6 +16,12 @@ def printable(text: str) -> str:
     return _CONTROL.sub(lambda m: f"\\u{ord(m.group()):04x}", text)
 
 
+def a_type(x: Any) -> str:
+    """A value's type in a message, never its text (it may be anything): 'an int', 'a str'."""
+    name = type(x).__name__
+    return f"{'an' if name[:1].lower() in 'aeiou' else 'a'} {name}"
+
+
 class HwbcError(Exception):
     """Base class of every error hwbc reports to a user.
 

@@ -174,7 +174,7 @@ from hwbc_cli.control.params import (
     for_robot,
 )
 from hwbc_cli.control.variants import VARIANTS
-from hwbc_cli.errors import ModelError, ScenarioError
+from hwbc_cli.errors import ModelError, ScenarioError, a_type
 from hwbc_cli.experiment.quantities import NEEDS_PUSH, PER_RUN, QUANTITIES
 from hwbc_cli.model.constants import CONTROL_DT, GRAVITY
 from hwbc_cli.model.spec import DEFAULT_MU, MAX_MASS, ROLES, RobotSpec, load_spec, robots_dir
@@ -592,7 +592,7 @@ def _override_pairs(overrides: Overrides) -> list[tuple[str, str]]:
                 items.append((o[0], o[1]))
             else:
                 raise ScenarioError(
-                    f"{SET}: expected 'PATH=VALUE' strings or (PATH, value) pairs, got {_what(o)}"
+                    f"{SET}: expected 'PATH=VALUE' strings or (PATH, value) pairs, got {a_type(o)}"
                 )
         if texts and items:
             raise ScenarioError(f"{SET}: give 'PATH=VALUE' strings or (PATH, value) pairs, not both")
@@ -600,29 +600,23 @@ def _override_pairs(overrides: Overrides) -> list[tuple[str, str]]:
             return texts
     else:
         raise ScenarioError(
-            f"{SET}: expected a {{PATH: value}} mapping or 'PATH=VALUE' strings, got {_what(overrides)}"
+            f"{SET}: expected a {{PATH: value}} mapping or 'PATH=VALUE' strings, got {a_type(overrides)}"
         )
     pairs = []
     for path, v in items:
         if not isinstance(path, str):
             raise ScenarioError(
-                f"{SET}: a field path is a string such as 'controller.gains.K_c', got {_what(path)}"
+                f"{SET}: a field path is a string such as 'controller.gains.K_c', got {a_type(path)}"
             )
         override_path(path)
         try:
             text = yaml.safe_dump(_plain(v), default_flow_style=True, width=1 << 20).strip()
         except (yaml.YAMLError, TypeError, ValueError):
             raise ScenarioError(
-                f"{SET} {path}: {_what(v)} is not a number, string, list or mapping"
+                f"{SET} {path}: {a_type(v)} is not a number, string, list or mapping"
             ) from None
         pairs.append((path, text.removesuffix("\n...").strip()))
     return pairs
-
-
-def _what(x: Any) -> str:
-    """A value's type in a message (never its text: it may be anything)."""
-    name = type(x).__name__
-    return f"{'an' if name[:1].lower() in 'aeiou' else 'a'} {name}"
 
 
 def load_scenarios(

@@ -86,15 +86,11 @@ def ensure_dir(root: Path, folder: Path) -> Path:
 def check(root: Path, folder: Path) -> None:
     """LinkRefused if an existing component of `folder` below `root` is a link or not a folder
     (nothing is created; a missing part is fine: hwbc will create it)."""
-    at = Path(root)
-    for name in _parts(root, Path(folder)):
-        at = at / name
-        if os.path.islink(at):
-            raise _refusal(Path(root), at, OSError(errno.ELOOP, "a symbolic link"))
-        if not at.exists():
-            return
-        if not at.is_dir():
-            raise _refusal(Path(root), at, OSError(errno.ENOTDIR, "not a folder"))
+    try:
+        with folder_fd(root, folder, create=False):
+            pass
+    except FileNotFoundError:
+        return
 
 
 def unlink(root: Path, path: Path) -> None:

@@ -46,6 +46,7 @@ from hwbc_cli.results.timeseries import FLOAT_FORMAT, TimeseriesWriter, read_tim
 log = logging.getLogger(__name__)
 __all__ = ["FLOAT_FORMAT", "ResultsStore", "RunRecord", "run_status", "scenario_hash", "write_atomic"]
 RUN_FILES = ("timeseries.csv", "run.json")
+STARTED_FORMAT = "%Y-%m-%dT%H:%M:%S%z"  # run.json's `started`: local time, to the second
 ROOM = 4096  # bytes of blanks after a `running` run.json: the outcome fits there when the disk is full
 SCENARIO_FILES = ("summary.csv", "figure.png", "figure.pdf")
 RENDERED = ("video.mp4", "contacts.png")  # made from a run by `hwbc render`: stale once it reruns
@@ -169,11 +170,11 @@ class ResultsStore:
         try:
             confine.check(self.root, folder)
             info = json.loads((folder / "run.json").read_text())
-            started = datetime.strptime(str(info.get("started")), "%Y-%m-%dT%H:%M:%S%z").timestamp()
+            started = _started_at(info.get("started"))
             touched = tuple(info.get("joint_limits", {}).get("touched", {}))
         except (OSError, ValueError, AttributeError, TypeError, confine.LinkRefused):
             return None
-        if started < math.floor(since):
+        if started is None or started < math.floor(since):
             return None
         return RunRecord(scenario, variant, *run_status(info), folder, touched)
 
@@ -329,11 +330,16 @@ def _alive(writer: Any, started: Any = None) -> bool:
     recorded = writer.get("process_start")
     if isinstance(recorded, int | float):
         return abs(now - recorded) < 1.0  # boot time and clock ticks round to a second at worst
+    began = _started_at(started)
+    return began is None or now <= began + 1.0
+
+
+def _started_at(text: Any) -> float | None:
+    """run.json's `started` (STARTED_FORMAT) as seconds since the epoch; None if it is not one."""
     try:
-        began = datetime.strptime(str(started), "%Y-%m-%dT%H:%M:%S%z").timestamp()
+        return datetime.strptime(str(text), STARTED_FORMAT).timestamp()
     except ValueError:
-        return True
-    return now <= began + 1.0
+        return None
 
 
 def run_status(info: dict[str, Any]) -> tuple[str, str]:
@@ -365,7 +371,7 @@ def _identity(scenario: Scenario, variant: str, started: float) -> dict[str, Any
         "hwbc_version": __version__,
         "git_revision": revision,
         "packages": packages,
-        "started": time.strftime("%Y-%m-%dT%H:%M:%S%z", time.localtime(started)),
+        "started": time.strftime(STARTED_FORMAT, time.localtime(started)),
         "writer": {"host": socket.gethostname(), "pid": os.getpid(), "process_start": _PROCESS_START},
         "log_every_ticks": LOG_EVERY,
         "threads": provenance.threads(),

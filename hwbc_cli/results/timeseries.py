@@ -290,7 +290,7 @@ def read_timeseries(path: Path | IO[bytes], columns: Sequence[str] | None = None
     columns: only these (those the file has): a summary reads ~10 of a series' ~160 columns, so a run
     of an hour takes ~100 MB to summarize instead of several GB. A file is parsed as it is read, never
     held whole in memory."""
-    usecols = None if columns is None else (lambda c: c in set(columns))
+    usecols = None if columns is None else set(columns).__contains__
     if hasattr(path, "read"):
         return _parse(path.read(), usecols)
     with open(path, "rb") as fh:
